@@ -1,0 +1,1 @@
+"""The application: command line, configuration, the mission runner and the robot backends."""

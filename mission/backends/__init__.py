@@ -1,0 +1,1 @@
+"""Robot backends implementing `behaviours.ports`: the embedded simulator (default) and ROS 2."""

@@ -1,0 +1,51 @@
+"""The `semantic-explorer` command line: a thin shell that parses, dispatches and turns errors
+into one line on stderr and a non-zero exit code."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from mapping.errors import MappingError
+from mission.commands import sim_cmd
+from mission.errors import MissionError
+from perception.errors import PerceptionError
+
+EXIT_OK = 0
+EXIT_ERROR = 1
+EXIT_USAGE = 2
+
+_COMMANDS = (sim_cmd,)
+_KNOWN_ERRORS = (MissionError, MappingError, PerceptionError, OSError)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser with every subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog="semantic-explorer",
+        description="Explore a building with a mobile robot and name its places.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in _COMMANDS:
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the process exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or EXIT_OK)
+    except KeyboardInterrupt:
+        print("semantic-explorer: interrupted", file=sys.stderr)
+        return 130
+    except _KNOWN_ERRORS as err:
+        message = str(err).splitlines()[0] if str(err) else type(err).__name__
+        print(f"semantic-explorer: error: {message}", file=sys.stderr)
+        return EXIT_ERROR
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Factories that compose behaviours into the mission tree, and tree rendering."""
