@@ -1,0 +1,118 @@
+"""Regulated pure pursuit: follow a path of waypoints in the map frame with speed limits.
+
+The carrot is the first path point at least `lookahead_m` ahead of the robot's progress along
+the path; the curvature to reach it sets ω, and v is regulated down on sharp turns and near the
+goal. A large heading error turns the robot on the spot first (a disc robot can).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mapping.geometry import Pose2D
+from motion.commands import STOP, VelocityCommand
+from motion.errors import MotionError
+
+
+@dataclass(frozen=True)
+class FollowerParams:
+    """Tuning of the path follower; the defaults suit a TurtleBot2-like base."""
+
+    max_linear_mps: float = 0.3
+    max_angular_radps: float = 1.0
+    min_linear_mps: float = 0.05
+    lookahead_m: float = 0.45
+    goal_tolerance_m: float = 0.15
+    rotate_in_place_rad: float = 0.7
+    """Heading error to the carrot [rad] above which the robot turns on the spot."""
+    slowdown_distance_m: float = 0.6
+    """Distance to the goal [m] inside which v falls linearly towards `min_linear_mps`."""
+
+    def __post_init__(self) -> None:
+        for name in ("max_linear_mps", "max_angular_radps", "lookahead_m", "goal_tolerance_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise MotionError(f"follower parameter {name}={value} must be > 0")
+
+
+@dataclass(frozen=True)
+class FollowerOutput:
+    """One control step: the command, whether the goal is reached, the path left [m], and the
+    arc length [m] along the path that the robot has reached (feed it back next step)."""
+
+    command: VelocityCommand
+    arrived: bool
+    remaining_m: float
+    progress_m: float
+
+
+def _check_path(path_xy: np.ndarray) -> np.ndarray:
+    path = np.asarray(path_xy, dtype=np.float64)
+    if path.ndim != 2 or path.shape[1] != 2 or path.shape[0] < 1:
+        raise MotionError(f"path must be an (N>=1, 2) array of metres, got shape {path.shape}")
+    if not np.isfinite(path).all():
+        raise MotionError("path holds non-finite waypoints")
+    return path
+
+
+def _project(
+    path: np.ndarray, cumulative: np.ndarray, here: np.ndarray, lo: float, hi: float
+) -> tuple[float, float]:
+    """Arc length in [lo, hi] of the path point nearest `here`, and that point's distance."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    seg_len2 = np.maximum((ab**2).sum(axis=1), 1e-12)
+    t = np.clip(((here - a) * ab).sum(axis=1) / seg_len2, 0.0, 1.0)
+    arc = np.clip(cumulative[:-1] + t * np.sqrt(seg_len2), lo, hi)
+    points = np.stack([np.interp(arc, cumulative, path[:, k]) for k in (0, 1)], axis=1)
+    dist = np.linalg.norm(points - here, axis=1)
+    best = int(np.argmin(dist))
+    return float(arc[best]), float(dist[best])
+
+
+def follow_path(
+    pose: Pose2D, path_xy: np.ndarray, progress_m: float, params: FollowerParams
+) -> FollowerOutput:
+    """One pure-pursuit step.
+
+    pose: the robot in the map frame. path_xy: (N, 2) waypoints [m], map frame, the last one
+    the goal. progress_m: arc length reached so far (0 at the start; feed back the returned
+    value, so progress never runs backwards on a path that passes near itself).
+    """
+    path = _check_path(path_xy)
+    here = np.array([pose.x_m, pose.y_m])
+    goal_distance = float(np.linalg.norm(path[-1] - here))
+    if goal_distance <= params.goal_tolerance_m:
+        return FollowerOutput(STOP, True, goal_distance, progress_m)
+    if len(path) == 1:
+        path = np.vstack([here, path])
+    cumulative = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
+    total = float(cumulative[-1])
+    # Search for progress only a little ahead, so a path passing near itself is not skipped.
+    lo = min(max(progress_m, 0.0), total)
+    progress, offset = _project(path, cumulative, here, lo, lo + 2.0 * params.lookahead_m)
+    remaining = offset + total - progress
+    carrot_arc = min(progress + params.lookahead_m, total)
+    carrot = np.array([np.interp(carrot_arc, cumulative, path[:, k]) for k in (0, 1)])
+
+    dx, dy = carrot - here
+    c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
+    x_r, y_r = c * dx + s * dy, -s * dx + c * dy  # carrot in the robot frame
+    heading_error = math.atan2(y_r, x_r)
+    if abs(heading_error) > params.rotate_in_place_rad:
+        omega = math.copysign(params.max_angular_radps, heading_error)
+        return FollowerOutput(VelocityCommand(0.0, omega), False, remaining, progress)
+
+    dist2 = x_r * x_r + y_r * y_r
+    curvature = 2.0 * y_r / dist2 if dist2 > 1e-12 else 0.0
+    v = params.max_linear_mps
+    if abs(curvature) > 1e-9:  # keep ω within its limit by slowing down on tight turns
+        v = min(v, params.max_angular_radps / abs(curvature))
+    if remaining < params.slowdown_distance_m:
+        v = min(v, params.max_linear_mps * remaining / params.slowdown_distance_m)
+    v = max(v, params.min_linear_mps)
+    omega = float(np.clip(v * curvature, -params.max_angular_radps, params.max_angular_radps))
+    return FollowerOutput(VelocityCommand(v, omega), False, remaining, progress)
