@@ -1,0 +1,1 @@
+"""Place-classifier networks in plain `torch.nn`: the paper's AlexNet and pretrained backbones."""
