@@ -19,15 +19,14 @@ class AlexNet(nn.Module):
 
     def __init__(self, num_classes: int = 8, dropout: float = 0.5) -> None:
         super().__init__()
-        lrn = {"size": 5, "alpha": 1e-4, "beta": 0.75, "k": 1.0}  # Caffe's defaults
         self.features = nn.Sequential(
             nn.Conv2d(3, 96, kernel_size=11, stride=4),
             nn.ReLU(inplace=True),
-            nn.LocalResponseNorm(**lrn),
+            nn.LocalResponseNorm(5, alpha=1e-4, beta=0.75, k=1.0),
             nn.MaxPool2d(kernel_size=3, stride=2),
             nn.Conv2d(96, 256, kernel_size=5, padding=2, groups=2),
             nn.ReLU(inplace=True),
-            nn.LocalResponseNorm(**lrn),
+            nn.LocalResponseNorm(5, alpha=1e-4, beta=0.75, k=1.0),
             nn.MaxPool2d(kernel_size=3, stride=2),
             nn.Conv2d(256, 384, kernel_size=3, padding=1),
             nn.ReLU(inplace=True),
