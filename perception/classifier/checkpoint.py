@@ -1,0 +1,113 @@
+"""Classifier checkpoints as safetensors: tensors only, so loading never runs code.
+
+The header's metadata records the format version, class names, architecture, input mode,
+preprocessing, and whether the file holds the whole network or only the head on top of a
+pretrained backbone that the offline packages supply.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+from perception.categories import CATEGORIES
+from perception.classifier.backbones import ARCHITECTURES, PlaceNet, Preprocessing
+from perception.errors import ClassifierError
+
+FORMAT = "semantic-explorer/place-classifier/1"
+INPUT_MODES = ("views", "panorama")
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What a checkpoint says about its network."""
+
+    arch: str
+    input_mode: str
+    classes: tuple[str, ...]
+    preprocessing: Preprocessing
+    head_only: bool
+
+
+def save_checkpoint(net: PlaceNet, info: ModelInfo, path: str | Path) -> None:
+    """Write `net` (all of it, or only its head when `info.head_only`) atomically to `path`."""
+    state = net.state_dict()
+    if info.head_only:
+        state = {k: v for k, v in state.items() if k.startswith("head.")}
+    metadata = {
+        "format": FORMAT,
+        "arch": info.arch,
+        "input_mode": info.input_mode,
+        "classes": json.dumps(list(info.classes)),
+        "preprocessing": json.dumps(asdict(info.preprocessing)),
+        "head_only": json.dumps(info.head_only),
+    }
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    save_file({k: v.contiguous() for k, v in state.items()}, str(tmp), metadata=metadata)
+    os.replace(tmp, path)
+
+
+def _read_metadata(path: Path) -> dict[str, str]:
+    from safetensors import safe_open
+
+    with safe_open(str(path), framework="pt") as handle:
+        return dict(handle.metadata() or {})
+
+
+def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
+    """Read a checkpoint written by `save_checkpoint`; the network is returned in eval mode.
+
+    Raises ClassifierError naming the file for a missing or corrupt file, another format, an
+    unknown architecture or input mode, or a class list other than the eight categories.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ClassifierError(f"model file {str(path)!r} does not exist")
+    try:
+        meta = _read_metadata(path)
+        tensors = load_file(str(path))
+    except (SafetensorError, OSError, ValueError) as err:
+        raise ClassifierError(
+            f"model file {str(path)!r} is not a readable safetensors file: {err}"
+        ) from err
+    if meta.get("format") != FORMAT:
+        raise ClassifierError(
+            f"model file {str(path)!r} has format {meta.get('format')!r}, expected {FORMAT!r}"
+        )
+    try:
+        classes = tuple(json.loads(meta["classes"]))
+        raw = json.loads(meta["preprocessing"])
+        prep = Preprocessing(int(raw["input_size"]), tuple(raw["mean"]), tuple(raw["std"]))
+        info = ModelInfo(
+            meta["arch"], meta["input_mode"], classes, prep, json.loads(meta["head_only"])
+        )
+    except (KeyError, TypeError, json.JSONDecodeError) as err:
+        raise ClassifierError(f"model file {str(path)!r} has incomplete metadata: {err}") from err
+    if classes != CATEGORIES:
+        raise ClassifierError(
+            f"model file {str(path)!r} has classes {list(classes)}, expected {list(CATEGORIES)}"
+        )
+    if info.arch not in ARCHITECTURES:
+        raise ClassifierError(f"model file {str(path)!r} has unknown architecture {info.arch!r}")
+    if info.input_mode not in INPUT_MODES:
+        raise ClassifierError(
+            f"model file {str(path)!r} has unknown input mode {info.input_mode!r}"
+        )
+    net = PlaceNet(info.arch, len(classes), pretrained=info.head_only)
+    target = net.head if info.head_only else net
+    state = {k.removeprefix("head."): v for k, v in tensors.items()} if info.head_only else tensors
+    try:
+        target.load_state_dict(state, strict=True)
+    except RuntimeError as err:
+        first = str(err).splitlines()[0]
+        raise ClassifierError(
+            f"model file {str(path)!r} does not fit {info.arch}: {first}"
+        ) from err
+    return net.eval(), info

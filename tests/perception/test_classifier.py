@@ -1,0 +1,125 @@
+"""Checkpoints round-trip and refuse bad files; the classifier fuses views and checks input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from perception.categories import CATEGORIES
+from perception.classifier.backbones import ARCHITECTURES, PlaceNet
+from perception.classifier.checkpoint import ModelInfo, load_checkpoint, save_checkpoint
+from perception.classifier.classifier import Classification, PlaceClassifier, fuse_views
+from perception.errors import ClassifierError
+
+
+def _info(arch: str = "mobilenet_v2", mode: str = "views", head_only: bool = True) -> ModelInfo:
+    return ModelInfo(arch, mode, CATEGORIES, ARCHITECTURES[arch], head_only)
+
+
+@pytest.fixture(scope="module")
+def head_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    torch.manual_seed(0)
+    net = PlaceNet("mobilenet_v2", len(CATEGORIES), pretrained=True)
+    path = tmp_path_factory.mktemp("model") / "head.safetensors"
+    save_checkpoint(net, _info(), path)
+    return path
+
+
+def _rng_views(n: int = 8, seed: int = 0) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return [rng.integers(0, 256, (240, 320, 3), dtype=np.uint8) for _ in range(n)]
+
+
+def test_head_only_checkpoint_round_trips(head_checkpoint: Path) -> None:
+    net, info = load_checkpoint(head_checkpoint)
+    assert info == _info()
+    torch.manual_seed(0)
+    original = PlaceNet("mobilenet_v2", len(CATEGORIES), pretrained=True)
+    assert torch.equal(net.head.weight, original.head.weight)
+    assert head_checkpoint.stat().st_size < 100_000  # the head alone, not the backbone
+
+
+def test_full_checkpoint_round_trips(tmp_path: Path) -> None:
+    net = PlaceNet("alexnet", len(CATEGORIES), pretrained=False)
+    save_checkpoint(net, _info("alexnet", "panorama", head_only=False), tmp_path / "a.st")
+    loaded, info = load_checkpoint(tmp_path / "a.st")
+    assert info.arch == "alexnet" and not info.head_only
+    for (k, v), (k2, v2) in zip(net.state_dict().items(), loaded.state_dict().items(), strict=True):
+        assert k == k2 and torch.equal(v, v2)
+
+
+def test_classify_fuses_views_by_mean_log_probability(head_checkpoint: Path) -> None:
+    clf = PlaceClassifier(head_checkpoint)
+    views = _rng_views()
+    per_view = clf.log_probabilities(views)
+    result = clf.classify(views=views)
+    expected = np.exp(per_view.mean(axis=0))
+    expected /= expected.sum()
+    np.testing.assert_allclose(result.probabilities, expected, rtol=1e-9)
+    assert result.label == CATEGORIES[int(np.argmax(expected))]
+    assert abs(result.probabilities.sum() - 1.0) < 1e-9
+
+
+def test_onnx_runtime_agrees_with_torch(head_checkpoint: Path, tmp_path: Path) -> None:
+    views = _rng_views(2)
+    a = PlaceClassifier(head_checkpoint).log_probabilities(views)
+    b = PlaceClassifier(head_checkpoint, runtime="onnx").log_probabilities(views)
+    np.testing.assert_allclose(a, b, atol=1e-4)
+
+
+def test_fusion_of_confident_views() -> None:
+    log_p = np.log(np.full((3, 8), 0.01))
+    log_p[:, 2] = np.log(0.93)
+    out = Classification.from_log_probabilities(fuse_views(log_p))
+    assert out.label == CATEGORIES[2] and out.probabilities[2] > 0.9
+
+
+@pytest.mark.parametrize(
+    ("view", "message"),
+    [
+        (np.zeros((240, 320, 3), np.uint8), "view 3 is all black"),
+        (np.full((240, 320), 90, np.uint8), r"view 3 has shape \(240, 320\)"),
+        (np.full((240, 320, 4), 90, np.uint8), "expected \\(H, W, 3\\)"),
+        (np.full((240, 320, 3), 0.5, np.float32), "view 3 has dtype float32"),
+    ],
+)
+def test_bad_views_are_named(head_checkpoint: Path, view: np.ndarray, message: str) -> None:
+    views = _rng_views()
+    views[3] = view
+    with pytest.raises(ClassifierError, match=message):
+        PlaceClassifier(head_checkpoint).classify(views=views)
+
+
+def test_missing_and_corrupt_checkpoints_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(ClassifierError, match="does not exist"):
+        load_checkpoint(tmp_path / "none.safetensors")
+    corrupt = tmp_path / "corrupt.safetensors"
+    corrupt.write_bytes(b"\x00\x01garbage" * 10)
+    with pytest.raises(ClassifierError, match="not a readable safetensors"):
+        load_checkpoint(corrupt)
+
+
+def test_a_checkpoint_with_another_class_list_is_refused(tmp_path: Path) -> None:
+    from safetensors.torch import save_file
+
+    path = tmp_path / "other.safetensors"
+    meta = {
+        "format": "semantic-explorer/place-classifier/1",
+        "arch": "mobilenet_v2",
+        "input_mode": "views",
+        "classes": json.dumps(["kitchen", "bathroom"]),
+        "preprocessing": json.dumps({"input_size": 224, "mean": [0.5] * 3, "std": [0.5] * 3}),
+        "head_only": "true",
+    }
+    save_file({"head.weight": torch.zeros(2, 1280), "head.bias": torch.zeros(2)}, str(path), meta)
+    with pytest.raises(ClassifierError, match="has classes \\['kitchen', 'bathroom'\\]"):
+        load_checkpoint(path)
+
+
+def test_unknown_architecture_is_named() -> None:
+    with pytest.raises(ClassifierError, match="unknown architecture 'resnet'"):
+        PlaceNet("resnet", 8, pretrained=False)
