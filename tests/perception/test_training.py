@@ -1,0 +1,100 @@
+"""The solver YAML, its step learning rate, and training that actually learns."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from perception.classifier.backbones import Preprocessing
+from perception.classifier.solver import SolverConfig
+from perception.classifier.training import plot_curves, train_head, train_network
+from perception.errors import ClassifierError
+
+SOLVERS = Path(__file__).resolve().parents[2] / "perception" / "classifier" / "solvers"
+
+
+def test_the_papers_solver_file_holds_the_papers_numbers() -> None:
+    s = SolverConfig.from_yaml(SOLVERS / "paper.yaml")
+    assert (s.base_lr, s.lr_policy, s.gamma, s.momentum, s.weight_decay, s.test_interval) == (
+        1e-4,
+        "step",
+        0.1,
+        0.9,
+        5e-4,
+        500,
+    )
+
+
+def test_step_policy_divides_by_ten_every_stepsize() -> None:
+    s = SolverConfig(base_lr=0.01, stepsize=100)
+    assert s.learning_rate(0) == 0.01 and s.learning_rate(99) == 0.01
+    assert s.learning_rate(100) == pytest.approx(0.001)
+    assert s.learning_rate(250) == pytest.approx(0.0001)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("base_lr: -1\n", "base_lr=-1"),
+        ("lr_policy: poly\n", "lr_policy 'poly'"),
+        ("stepsize: 1.5\n", "stepsize=1.5 must be an integer"),
+        ("learning_rate: 0.1\n", "unknown keys \\['learning_rate'\\]"),
+        ("base_lr: [\n", "unreadable"),
+        ("- 1\n", "must hold a mapping"),
+    ],
+)
+def test_bad_solver_files_are_named(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "solver.yaml"
+    path.write_text(text)
+    with pytest.raises(ClassifierError, match=message):
+        SolverConfig.from_yaml(path)
+
+
+def test_head_training_separates_clusters_and_records_curves(tmp_path: Path) -> None:
+    rng = np.random.default_rng(0)
+    centres = rng.normal(0.0, 1.0, (8, 32))
+    labels = np.repeat(np.arange(8), 40)
+    feats = (centres[labels] + rng.normal(0.0, 0.3, (len(labels), 32))).astype(np.float32)
+    test_labels = np.repeat(np.arange(8), 10)
+    test = (centres[test_labels] + rng.normal(0.0, 0.3, (80, 32))).astype(np.float32)
+    torch.manual_seed(0)
+    head = torch.nn.Linear(32, 8)
+
+    def accuracy(model: torch.nn.Module) -> float:
+        with torch.no_grad():
+            pred = model(torch.from_numpy(test)).argmax(1).numpy()
+        return float((pred == test_labels).mean())
+
+    solver = SolverConfig(base_lr=0.05, stepsize=300, max_iter=400, test_interval=100)
+    curves = train_head(head, feats, labels, solver, rng, evaluate=accuracy)
+    assert curves.test_iterations == [100, 200, 300, 400]
+    assert curves.test_accuracy[-1] >= 0.95
+    assert np.mean(curves.loss[-20:]) < np.mean(curves.loss[:20])
+    plot_curves(curves, str(tmp_path / "curves.png"))
+    assert (tmp_path / "curves.png").stat().st_size > 1000
+
+
+def test_network_training_runs_on_images_with_augmentation() -> None:
+    rng = np.random.default_rng(1)
+    images = [np.full((60, 80, 3), 40 + 50 * (i % 2), np.uint8) for i in range(8)]
+    labels = np.array([i % 2 for i in range(8)])
+    torch.manual_seed(0)
+    net = torch.nn.Sequential(torch.nn.Flatten(), torch.nn.Linear(3 * 32 * 32, 2))
+    prep = Preprocessing(32, (0.5,) * 3, (0.5,) * 3)
+    solver = SolverConfig(base_lr=0.01, max_iter=3, batch_size=4, test_interval=3)
+    curves = train_network(net, images, labels, prep, solver, rng, evaluate=lambda m: 0.5)
+    assert len(curves.loss) == 3 and curves.test_accuracy == [0.5]
+
+
+def test_labels_must_match_samples() -> None:
+    with pytest.raises(ClassifierError, match="3 labels for 4 samples"):
+        train_head(
+            torch.nn.Linear(2, 8),
+            np.zeros((4, 2)),
+            np.zeros(3, int),
+            SolverConfig(),
+            np.random.default_rng(0),
+        )
