@@ -6,6 +6,7 @@ implement them with fakes. Sensor types come from `perception`, poses from `mapp
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 from mapping.geometry import Odometry, Pose2D
@@ -58,3 +59,13 @@ class Clock(Protocol):
     def now_s(self) -> float:
         """Current time [s]."""
         ...
+
+
+@dataclass(frozen=True)
+class RobotPorts:
+    """Everything a behaviour may use of the robot, handed to `tree.setup(robot=...)`."""
+
+    camera: Camera
+    base: Base
+    pose: PoseSource
+    clock: Clock

@@ -1,0 +1,83 @@
+"""Recovery when bumped or stuck: back up, spin, wait (Nav2's round-robin idea), and the
+guard that asks whether recovery is needed. Timers run on the backend's clock."""
+
+from __future__ import annotations
+
+import math
+
+from py_trees.common import Access, Status
+
+from behaviours import keys
+from behaviours.robot_behaviour import RobotBehaviour
+
+
+class NeedsRecovery(RobotBehaviour):
+    """Condition "Bumped or stuck?": SUCCESS when the bumper is pressed or the last drive
+    failed as "bumped"/"stuck", else FAILURE. Reads EXPLORE_FAILURE; writes ROBOT_BUMPED."""
+
+    def __init__(self, name: str = "Bumped or stuck?") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.EXPLORE_FAILURE, access=Access.READ)
+        self.bb.register_key(key=keys.ROBOT_BUMPED, access=Access.WRITE)
+
+    def update(self) -> Status:
+        bumped = self.robot.base.is_bumped()
+        self.bb.set(keys.ROBOT_BUMPED, bumped)
+        failure = self.bb.get(keys.EXPLORE_FAILURE) if self.bb.exists(keys.EXPLORE_FAILURE) else ""
+        if bumped or failure in ("bumped", "stuck"):
+            self.feedback_message = "bumped" if bumped else failure
+            return Status.SUCCESS
+        self.feedback_message = "clear"
+        return Status.FAILURE
+
+
+class TimedMotion(RobotBehaviour):
+    """Drive at a fixed (v, ω) for `duration_s` of backend time, then stop: SUCCESS.
+
+    v = 0 and ω = 0 makes it a wait. The bumper is not consulted: backing away from a
+    contact is the point. Stops the base when pre-empted.
+    """
+
+    def __init__(self, name: str, linear_mps: float, angular_radps: float, duration_s: float):
+        super().__init__(name)
+        if not (math.isfinite(duration_s) and duration_s > 0.0):
+            raise ValueError(f"{name}: duration_s={duration_s} must be > 0")
+        self.linear_mps = linear_mps
+        self.angular_radps = angular_radps
+        self.duration_s = duration_s
+        self._started = 0.0
+
+    def initialise(self) -> None:
+        self._started = self.robot.clock.now_s()
+
+    def update(self) -> Status:
+        elapsed = self.robot.clock.now_s() - self._started
+        if elapsed >= self.duration_s:
+            self.robot.base.stop()
+            self.feedback_message = f"done after {elapsed:.1f} s"
+            return Status.SUCCESS
+        self.robot.base.command_velocity(self.linear_mps, self.angular_radps)
+        self.feedback_message = f"{elapsed:.1f}/{self.duration_s:.1f} s"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if self._robot is not None and new_status == Status.INVALID:
+            self._robot.base.stop()
+
+
+def back_up(distance_m: float = 0.15, speed_mps: float = 0.1) -> TimedMotion:
+    """Reverse `distance_m` at `speed_mps`."""
+    return TimedMotion("Back up", -abs(speed_mps), 0.0, abs(distance_m) / abs(speed_mps))
+
+
+def spin(angle_rad: float = math.pi / 2, rate_radps: float = 0.8) -> TimedMotion:
+    """Turn on the spot by `angle_rad` (sign gives the direction)."""
+    return TimedMotion(
+        "Spin", 0.0, math.copysign(rate_radps, angle_rad), abs(angle_rad) / rate_radps
+    )
+
+
+def wait(duration_s: float = 1.0) -> TimedMotion:
+    """Stand still for `duration_s`."""
+    return TimedMotion("Wait", 0.0, 0.0, duration_s)

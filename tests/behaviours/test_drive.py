@@ -1,0 +1,70 @@
+"""DrivePath with a fake robot: running, arrival, bump, stuck, and pre-emption."""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+from fakes import FakeRobot
+from py_trees.common import Status
+
+from behaviours import keys
+from behaviours.drive import DrivePath
+from motion.stuck import StuckParams
+
+
+def _drive(robot: FakeRobot, path: list[list[float]], **kwargs: object) -> DrivePath:
+    bb = py_trees.blackboard.Client(name="test")
+    bb.register_key(key=keys.EXPLORE_PATH, access=py_trees.common.Access.WRITE)
+    bb.set(keys.EXPLORE_PATH, np.array(path))
+    leaf = DrivePath(**kwargs)  # type: ignore[arg-type]
+    leaf.setup(robot=robot.ports())
+    return leaf
+
+
+def _run(leaf: DrivePath, robot: FakeRobot, ticks: int) -> list[Status]:
+    statuses = []
+    for _ in range(ticks):
+        leaf.tick_once()
+        statuses.append(leaf.status)
+        if leaf.status != Status.RUNNING:
+            break
+        robot.advance(0.1)
+    return statuses
+
+
+def test_drives_to_the_goal_running_then_success() -> None:
+    robot = FakeRobot()
+    leaf = _drive(robot, [[0.0, 0.0], [1.5, 0.0], [1.5, 1.0]])
+    statuses = _run(leaf, robot, 400)
+    assert statuses[0] == Status.RUNNING and statuses[-1] == Status.SUCCESS
+    assert np.hypot(robot.pose.x_m - 1.5, robot.pose.y_m - 1.0) <= 0.15
+    assert leaf.feedback_message == "arrived"
+    assert robot.command == (0.0, 0.0)
+
+
+def test_a_bump_fails_and_says_so() -> None:
+    robot = FakeRobot(wall_x_m=0.8)
+    leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]])
+    statuses = _run(leaf, robot, 200)
+    assert statuses[-1] == Status.FAILURE
+    assert leaf.bb.get(keys.EXPLORE_FAILURE) == "bumped"
+    assert "bumped" in leaf.feedback_message
+
+
+def test_no_progress_on_the_backend_clock_is_stuck() -> None:
+    robot = FakeRobot()
+    robot.blocked = True
+    leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]], stuck=StuckParams(window_s=3.0))
+    statuses = _run(leaf, robot, 100)
+    assert statuses[-1] == Status.FAILURE
+    assert leaf.bb.get(keys.EXPLORE_FAILURE) == "stuck"
+    assert 3.0 <= robot.time_s <= 3.3  # decided on simulated time, not wall time
+
+
+def test_pre_emption_stops_the_base() -> None:
+    robot = FakeRobot()
+    leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]])
+    leaf.tick_once()
+    assert robot.command[0] > 0.0
+    leaf.stop(Status.INVALID)
+    assert robot.command == (0.0, 0.0) and leaf.status == Status.INVALID

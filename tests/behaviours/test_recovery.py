@@ -1,0 +1,69 @@
+"""Recovery leaves run on the backend clock; the guard reads the bumper and drive failures."""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+import pytest
+from fakes import FakeRobot
+from py_trees.common import Status
+
+from behaviours import keys
+from behaviours.recovery import NeedsRecovery, back_up, spin, wait
+
+
+def _tick_until_done(leaf: py_trees.behaviour.Behaviour, robot: FakeRobot) -> int:
+    for n in range(1, 1000):
+        leaf.tick_once()
+        if leaf.status != Status.RUNNING:
+            return n
+        robot.advance(0.1)
+    raise AssertionError("never finished")
+
+
+def test_back_up_reverses_the_asked_distance() -> None:
+    robot = FakeRobot()
+    leaf = back_up(0.2, 0.1)
+    leaf.setup(robot=robot.ports())
+    _tick_until_done(leaf, robot)
+    assert leaf.status == Status.SUCCESS
+    assert robot.pose.x_m == pytest.approx(-0.2, abs=0.011)
+
+
+def test_spin_turns_and_wait_waits_on_simulated_time() -> None:
+    robot = FakeRobot()
+    leaf = spin(math.pi / 2, 0.8)
+    leaf.setup(robot=robot.ports())
+    _tick_until_done(leaf, robot)
+    assert robot.pose.yaw_rad == pytest.approx(math.pi / 2, abs=0.09)
+    start = robot.time_s
+    pause = wait(1.5)
+    pause.setup(robot=robot.ports())
+    _tick_until_done(pause, robot)
+    assert robot.time_s - start == pytest.approx(1.5, abs=0.11)
+    assert robot.pose.yaw_rad == pytest.approx(math.pi / 2, abs=0.09)
+
+
+def test_guard_reports_bumps_and_stuck_drives() -> None:
+    robot = FakeRobot()
+    guard = NeedsRecovery()
+    guard.setup(robot=robot.ports())
+    guard.tick_once()
+    assert guard.status == Status.FAILURE and guard.feedback_message == "clear"
+    robot.bumped = True
+    guard.tick_once()
+    assert guard.status == Status.SUCCESS and guard.feedback_message == "bumped"
+    robot.bumped = False
+    writer = py_trees.blackboard.Client(name="w")
+    writer.register_key(key=keys.EXPLORE_FAILURE, access=py_trees.common.Access.WRITE)
+    writer.set(keys.EXPLORE_FAILURE, "stuck")
+    guard.tick_once()
+    assert guard.status == Status.SUCCESS and guard.feedback_message == "stuck"
+
+
+def test_a_robot_behaviour_ticked_without_setup_names_itself() -> None:
+    with pytest.raises(RuntimeError, match="'Wait' was ticked before setup"):
+        wait(1.0).tick_once()
+    with pytest.raises(TypeError, match="needs robot=RobotPorts"):
+        wait(1.0).setup(robot="not a robot")
