@@ -1,0 +1,280 @@
+"""A* path planning and a Dijkstra wavefront on an inflated cost map.
+
+8-connected moves cost step_length · mean(cost of the two cells) (MCP_Geometric's rule); the
+octile distance is the heuristic (admissible because every cell costs ≥ 1 per metre). The grid
+path is then shortened by line-of-sight shortcuts through traversable cells. The inner loops
+are compiled with numba; they are compiled on first call, not at import.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from mapping.costmap import CostMap
+from mapping.errors import NoPathError
+
+_SQRT2 = math.sqrt(2.0)
+_DR = np.array([-1, -1, -1, 0, 0, 1, 1, 1], dtype=np.int64)
+_DC = np.array([-1, 0, 1, -1, 1, -1, 0, 1], dtype=np.int64)
+_LEN = np.array([_SQRT2, 1.0, _SQRT2, 1.0, 1.0, _SQRT2, 1.0, _SQRT2])
+START_ESCAPE_M = 0.5
+"""A start inside the inflated zone is moved to the nearest traversable cell within this [m]."""
+
+
+@dataclass(frozen=True, eq=False)
+class PlannedPath:
+    """A collision-free path in the map frame.
+
+    points_m: (N, 2) float64 (x, y) [m], from the start position to the goal position, after
+    line-of-sight shortcutting. cells: (M, 2) int64 (row, col) of the optimal grid path before
+    shortcutting. cost: that grid path's cost [m weighted by the cost map].
+    """
+
+    points_m: np.ndarray
+    cells: np.ndarray
+    cost: float
+
+    @property
+    def length_m(self) -> float:
+        """Length of the shortcut polyline [m]."""
+        return float(np.linalg.norm(np.diff(self.points_m, axis=0), axis=1).sum())
+
+
+def plan_path(
+    costmap: CostMap,
+    start_xy_m: tuple[float, float],
+    goal_xy_m: tuple[float, float],
+    shortcut: bool = True,
+) -> PlannedPath:
+    """Plan from start to goal (map-frame positions [m]).
+
+    Raises NoPathError naming both positions when the goal is lethal or unreachable, or the
+    start is lethal with no traversable cell within START_ESCAPE_M.
+    """
+    where = f"from ({start_xy_m[0]:.2f}, {start_xy_m[1]:.2f}) to ({goal_xy_m[0]:.2f}, "
+    where += f"{goal_xy_m[1]:.2f}) m"
+    try:
+        start = costmap.cell_of(*start_xy_m)
+        goal = costmap.cell_of(*goal_xy_m)
+    except ValueError as err:
+        raise NoPathError(f"no path {where}: {err}") from err
+    if not np.isfinite(costmap.cost[goal]):
+        raise NoPathError(f"no path {where}: the goal lies in an inflated obstacle")
+    start = _escape(costmap, start, where)
+    cells, cost = grid_astar(costmap.cost, start, goal, costmap.geometry.resolution_m)
+    if cells.shape[0] == 0:
+        raise NoPathError(f"no path {where}: the goal is not reachable")
+    if shortcut:
+        keep = _shortcut(np.isfinite(costmap.cost), cells)
+        pts_cells = cells[keep]
+    else:
+        pts_cells = cells
+    points = costmap.geometry.cell_to_world(pts_cells[:, 0], pts_cells[:, 1])
+    points[0] = start_xy_m
+    points[-1] = goal_xy_m
+    return PlannedPath(points_m=points, cells=cells, cost=cost)
+
+
+def grid_astar(
+    cost: np.ndarray, start: tuple[int, int], goal: tuple[int, int], resolution_m: float
+) -> tuple[np.ndarray, float]:
+    """Optimal 8-connected path on a cost grid.
+
+    cost: (H, W) float64 ≥ 1 per metre, +inf lethal. start, goal: (row, col).
+    Returns ((M, 2) int64 cells from start to goal, path cost [m]); an empty (0, 2) array and
+    +inf when the goal cannot be reached (the caller raises).
+    """
+    cost = np.ascontiguousarray(cost, dtype=np.float64)
+    h, w = cost.shape
+    s = start[0] * w + start[1]
+    g = goal[0] * w + goal[1]
+    dist, parent = _search(cost, s, g, resolution_m, True)
+    if not np.isfinite(dist[g]):
+        return np.zeros((0, 2), dtype=np.int64), math.inf
+    flat = _trace(parent, s, g)
+    return np.stack([flat // w, flat % w], axis=1), float(dist[g])
+
+
+def cost_to_go(costmap: CostMap, start_xy_m: tuple[float, float]) -> np.ndarray:
+    """One Dijkstra wavefront from the robot: path cost [m] to every cell.
+
+    Returns (H, W) float64, +inf where unreachable; the same costs A* would find, so every
+    frontier goal is costed by one lookup.
+    """
+    where = f"from ({start_xy_m[0]:.2f}, {start_xy_m[1]:.2f}) m"
+    try:
+        start = costmap.cell_of(*start_xy_m)
+    except ValueError as err:
+        raise NoPathError(f"no wavefront {where}: {err}") from err
+    start = _escape(costmap, start, where)
+    cost = np.ascontiguousarray(costmap.cost, dtype=np.float64)
+    s = start[0] * cost.shape[1] + start[1]
+    dist, _ = _search(cost, s, -1, costmap.geometry.resolution_m, False)
+    return dist.reshape(cost.shape)
+
+
+def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, int]:
+    """The start cell, or the nearest traversable cell within START_ESCAPE_M when lethal."""
+    if np.isfinite(costmap.cost[start]):
+        return start
+    res = costmap.geometry.resolution_m
+    r = max(1, int(math.ceil(START_ESCAPE_M / res)))
+    r0, c0 = max(0, start[0] - r), max(0, start[1] - r)
+    window = np.isfinite(costmap.cost[r0 : start[0] + r + 1, c0 : start[1] + r + 1])
+    rows, cols = np.nonzero(window)
+    if rows.size == 0:
+        raise NoPathError(f"no path {where}: the start lies in an inflated obstacle")
+    d2 = (rows + r0 - start[0]) ** 2 + (cols + c0 - start[1]) ** 2
+    k = int(np.argmin(d2))
+    if math.sqrt(float(d2[k])) * res > START_ESCAPE_M:
+        raise NoPathError(f"no path {where}: the start lies in an inflated obstacle")
+    return int(rows[k] + r0), int(cols[k] + c0)
+
+
+@numba.njit(cache=False, nogil=True)
+def _search(
+    cost: np.ndarray, start: int, goal: int, res: float, use_heuristic: bool
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    h, w = cost.shape
+    flat = cost.ravel()
+    n = h * w
+    dist = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    closed = np.zeros(n, dtype=np.bool_)
+    cap = 1024
+    hf = np.empty(cap)  # priority f
+    hh = np.empty(cap)  # tie-break: smaller heuristic first
+    hi = np.empty(cap, dtype=np.int64)
+    size = 0
+    gr, gc = (goal // w, goal % w) if goal >= 0 else (0, 0)
+    dist[start] = 0.0
+    hf[0], hh[0], hi[0] = 0.0, 0.0, start
+    size = 1
+    k = math.sqrt(2.0) - 1.0
+    while size > 0:
+        # pop the minimum
+        cur = hi[0]
+        size -= 1
+        if size > 0:
+            lf, lh, li = hf[size], hh[size], hi[size]
+            pos = 0
+            while True:
+                child = 2 * pos + 1
+                if child >= size:
+                    break
+                if child + 1 < size and (
+                    hf[child + 1] < hf[child]
+                    or (hf[child + 1] == hf[child] and hh[child + 1] < hh[child])
+                ):
+                    child += 1
+                if hf[child] < lf or (hf[child] == lf and hh[child] < lh):
+                    hf[pos], hh[pos], hi[pos] = hf[child], hh[child], hi[child]
+                    pos = child
+                else:
+                    break
+            hf[pos], hh[pos], hi[pos] = lf, lh, li
+        if closed[cur]:
+            continue
+        closed[cur] = True
+        if cur == goal:
+            break
+        r, c = cur // w, cur % w
+        dc_cur = dist[cur]
+        for j in range(8):
+            nr = r + _DR[j]
+            nc = c + _DC[j]
+            if nr < 0 or nr >= h or nc < 0 or nc >= w:
+                continue
+            nb = nr * w + nc
+            if closed[nb]:
+                continue
+            cn = flat[nb]
+            if not cn < np.inf:
+                continue
+            nd = dc_cur + _LEN[j] * res * 0.5 * (flat[cur] + cn)
+            if nd < dist[nb]:
+                dist[nb] = nd
+                parent[nb] = cur
+                hv = 0.0
+                if use_heuristic:
+                    ar = abs(nr - gr)
+                    ac = abs(nc - gc)
+                    hv = res * (max(ar, ac) + k * min(ar, ac))
+                if size == cap:
+                    cap *= 2
+                    nf = np.empty(cap)
+                    nh = np.empty(cap)
+                    ni = np.empty(cap, dtype=np.int64)
+                    nf[:size] = hf[:size]
+                    nh[:size] = hh[:size]
+                    ni[:size] = hi[:size]
+                    hf, hh, hi = nf, nh, ni
+                fv = nd + hv
+                pos = size
+                size += 1
+                while pos > 0:
+                    par = (pos - 1) // 2
+                    if fv < hf[par] or (fv == hf[par] and hv < hh[par]):
+                        hf[pos], hh[pos], hi[pos] = hf[par], hh[par], hi[par]
+                        pos = par
+                    else:
+                        break
+                hf[pos], hh[pos], hi[pos] = fv, hv, nb
+    return dist, parent
+
+
+@numba.njit(cache=False)
+def _trace(parent: np.ndarray, start: int, goal: int) -> np.ndarray:  # pragma: no cover
+    n = 1
+    cur = goal
+    while cur != start:
+        cur = parent[cur]
+        n += 1
+    out = np.empty(n, dtype=np.int64)
+    cur = goal
+    for i in range(n - 1, -1, -1):
+        out[i] = cur
+        if i > 0:
+            cur = parent[cur]
+    return out
+
+
+@numba.njit(cache=False)
+def _line_clear(ok: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:  # pragma: no cover
+    # sample at a quarter cell so the segment never skips a corner it passes through
+    n = int(max(abs(r1 - r0), abs(c1 - c0)) * 4) + 1
+    for i in range(n + 1):
+        t = i / n
+        r = int(math.floor(r0 + 0.5 + (r1 - r0) * t))
+        c = int(math.floor(c0 + 0.5 + (c1 - c0) * t))
+        if not ok[r, c]:
+            return False
+    return True
+
+
+@numba.njit(cache=False)
+def _shortcut_kernel(ok: np.ndarray, cells: np.ndarray) -> np.ndarray:  # pragma: no cover
+    m = cells.shape[0]
+    keep = np.zeros(m, dtype=np.bool_)
+    keep[0] = True
+    keep[m - 1] = True
+    anchor = 0
+    j = 1
+    while j < m:
+        if not _line_clear(ok, cells[anchor, 0], cells[anchor, 1], cells[j, 0], cells[j, 1]):
+            anchor = j - 1
+            keep[anchor] = True
+        j += 1
+    return keep
+
+
+def _shortcut(traversable: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Indices of the grid-path cells kept after greedy line-of-sight shortcutting."""
+    if cells.shape[0] <= 2:
+        return np.arange(cells.shape[0])
+    keep = _shortcut_kernel(np.ascontiguousarray(traversable), np.ascontiguousarray(cells))
+    return np.flatnonzero(keep)

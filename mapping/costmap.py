@@ -1,0 +1,121 @@
+"""An inflated cost map for planning a disc robot on an occupancy grid.
+
+Cells closer to an obstacle than the robot radius plus a margin are lethal (cost +inf); the rest
+cost 1 per metre travelled, plus an optional extra cost near walls that decays exponentially
+with the clearance, so paths keep to the middle of corridors when asked to.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from mapping.errors import MappingError
+from mapping.geometry import GridGeometry
+
+
+@dataclass(frozen=True)
+class CostmapParams:
+    """How obstacles are inflated and how much nearness to a wall costs.
+
+    robot_radius_m [m]: the disc's radius (TurtleBot2 Kobuki base: 0.354 m / 2 ≈ 0.18 m).
+    inflation_margin_m [m]: safety distance added to the radius. A cell is lethal when the
+    distance from its centre to the centre of the nearest occupied cell is
+    ≤ robot_radius_m + inflation_margin_m.
+    wall_cost_scale [dimensionless]: extra cost per metre at the edge of the lethal zone; it
+    decays as exp(−(clearance − inflation radius) / wall_cost_decay_m), so at
+    wall_cost_decay_m [m] beyond the edge it is scale / e. 0 switches the wall cost off.
+    unknown_is_lethal: plan through known free space only (True) or through unknown too.
+    """
+
+    robot_radius_m: float = 0.18
+    inflation_margin_m: float = 0.05
+    wall_cost_scale: float = 0.0
+    wall_cost_decay_m: float = 0.25
+    unknown_is_lethal: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("robot_radius_m", "inflation_margin_m", "wall_cost_scale"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise MappingError(f"{name} {value} must be finite and ≥ 0")
+        if not (math.isfinite(self.wall_cost_decay_m) and self.wall_cost_decay_m > 0.0):
+            raise MappingError(f"wall_cost_decay_m {self.wall_cost_decay_m} must be > 0")
+
+    @property
+    def inflation_radius_m(self) -> float:
+        """Robot radius plus margin [m]."""
+        return self.robot_radius_m + self.inflation_margin_m
+
+
+@dataclass(frozen=True, eq=False)
+class CostMap:
+    """Per-cell travel cost on a grid.
+
+    cost: (H, W) float64, cost per metre travelled in that cell (≥ 1), +inf where lethal.
+    clearance_m: (H, W) float64, distance [m] from each cell centre to the nearest occupied
+    cell centre (+inf when the map has no obstacle). Moving between neighbouring cells a and b
+    costs step_length_m · (cost[a] + cost[b]) / 2, the rule of skimage's MCP_Geometric.
+    """
+
+    geometry: GridGeometry
+    cost: np.ndarray
+    clearance_m: np.ndarray
+    params: CostmapParams
+
+    @property
+    def traversable(self) -> np.ndarray:
+        """(H, W) bool: True where the robot's centre may be."""
+        return np.isfinite(self.cost)
+
+    def cell_of(self, x_m: float, y_m: float) -> tuple[int, int]:
+        """(row, col) of a map position [m]; MappingError when it lies outside the grid."""
+        row, col = (int(v) for v in self.geometry.world_to_cell(x_m, y_m))
+        if not bool(self.geometry.contains(row, col)):
+            raise MappingError(
+                f"position ({x_m:.3f}, {y_m:.3f}) m lies outside the {self.geometry.width}x"
+                f"{self.geometry.height} grid"
+            )
+        return row, col
+
+
+def build_costmap(
+    occupied: np.ndarray,
+    unknown: np.ndarray,
+    geometry: GridGeometry,
+    params: CostmapParams | None = None,
+) -> CostMap:
+    """Inflate the obstacles of an occupancy grid.
+
+    occupied, unknown: (H, W) bool masks on `geometry` (row 0 at the smallest y).
+    Returns the CostMap; unknown cells are lethal when params.unknown_is_lethal.
+    """
+    p = params or CostmapParams()
+    occupied = _mask(occupied, "occupied", geometry)
+    unknown = _mask(unknown, "unknown", geometry)
+    res = geometry.resolution_m
+    if occupied.any():
+        clearance = ndimage.distance_transform_edt(~occupied) * res
+    else:
+        clearance = np.full(geometry.shape, np.inf)
+    lethal = occupied | (clearance <= p.inflation_radius_m + 1e-9)
+    if p.unknown_is_lethal:
+        lethal |= unknown
+    cost = np.ones(geometry.shape, dtype=np.float64)
+    if p.wall_cost_scale > 0.0:
+        beyond = np.maximum(clearance - p.inflation_radius_m, 0.0)
+        cost += p.wall_cost_scale * np.exp(-beyond / p.wall_cost_decay_m)
+    cost[lethal] = np.inf
+    return CostMap(geometry=geometry, cost=cost, clearance_m=clearance, params=p)
+
+
+def _mask(mask: np.ndarray, name: str, geometry: GridGeometry) -> np.ndarray:
+    arr = np.asarray(mask)
+    if arr.dtype != np.bool_:
+        raise MappingError(f"{name} mask must be bool, got dtype {arr.dtype}")
+    if arr.shape != geometry.shape:
+        raise MappingError(f"{name} mask has shape {arr.shape}, the grid is {geometry.shape}")
+    return arr

@@ -1,0 +1,349 @@
+"""Frontiers (Yamauchi), their goals, information gain and utility, and the goal choice.
+
+A frontier cell is a known-free cell with an unknown 4-neighbour; frontiers are its 8-connected
+clusters. Each is scored by one of three strategies (the paper's utility, Yamauchi's nearest,
+explore_lite's cost); a blacklist with expiry and a hysteresis decide which goal to pursue.
+All functions are pure; the mission's behaviours call them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy import ndimage
+
+from mapping.costmap import CostMap
+from mapping.errors import MappingError, NoFrontierError
+from mapping.geometry import GridGeometry
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+STRATEGIES = ("utility", "nearest", "explore_lite")
+
+
+@dataclass(frozen=True)
+class FrontierParams:
+    """Frontier extraction and scoring parameters.
+
+    min_size_m [m]: a cluster's size is its cell count × resolution (explore_lite's measure);
+    smaller clusters are dropped (explore_lite's min_frontier_size default, 0.75 m).
+    goal_radius_m [m]: the goal is the reachable, non-lethal cell nearest the centroid among
+    those within this distance of a cell of the cluster.
+    sensor_range_m [m]: range of the information-gain sweep (the Xtion's reliable 3.5 m).
+    utility_lambda [m² per m]: U = gain_m2 − utility_lambda · path_cost_m, i.e. how many square
+    metres of newly seen space are worth one extra metre of travel.
+    potential_scale, gain_scale: explore_lite's weights (defaults 3.0 and 1.0 in m-explore-ros2).
+    """
+
+    min_size_m: float = 0.75
+    goal_radius_m: float = 1.0
+    sensor_range_m: float = 3.5
+    utility_lambda: float = 1.0
+    potential_scale: float = 3.0
+    gain_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise MappingError(f"frontier parameter {name} {value} must be finite and ≥ 0")
+
+
+@dataclass(frozen=True, eq=False)
+class Frontier:
+    """One frontier cluster.
+
+    cells: (K, 2) int64 (row, col) of its frontier cells. centroid_xy_m: mean of their centres
+    [m, map frame]. goal_cell / goal_xy_m: where the robot should go to see it. size_m: cell
+    count × resolution [m].
+    """
+
+    cells: np.ndarray
+    centroid_xy_m: tuple[float, float]
+    goal_cell: tuple[int, int]
+    goal_xy_m: tuple[float, float]
+    size_m: float
+
+
+@dataclass(frozen=True, eq=False)
+class ScoredFrontier:
+    """A frontier with its cost and gain; `score` is larger for better (strategy dependent).
+
+    path_cost_m: cost-map path cost [m] from the robot to the goal. gain_m2: unknown area [m²]
+    the sweep at the goal could see. score units: m² (utility), m (nearest: −cost),
+    explore_lite: −(potential_scale · d · res − gain_scale · size_m), as that package computes.
+    """
+
+    frontier: Frontier
+    path_cost_m: float
+    gain_m2: float
+    score: float
+
+
+def frontier_mask(free: np.ndarray, unknown: np.ndarray) -> np.ndarray:
+    """(H, W) bool: known-free cells with at least one unknown 4-neighbour."""
+    free, unknown = _masks(free, unknown)
+    touch = np.zeros_like(unknown)
+    touch[1:, :] |= unknown[:-1, :]
+    touch[:-1, :] |= unknown[1:, :]
+    touch[:, 1:] |= unknown[:, :-1]
+    touch[:, :-1] |= unknown[:, 1:]
+    return free & touch
+
+
+def frontier_clusters(
+    free: np.ndarray, unknown: np.ndarray, resolution_m: float, min_size_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Frontier clusters without recursion (scipy.ndimage.label, 8-connected).
+
+    Returns (labels (H, W) int32 with 0 off frontiers and clusters 1..N kept, sizes (N,) int64
+    cell counts, centroids (N, 2) float64 (row, col) in cell units, the mean of the cells).
+    Clusters smaller than min_size_m (cells × resolution) are removed from `labels`.
+    """
+    mask = frontier_mask(free, unknown)
+    labels, n = ndimage.label(mask, structure=_EIGHT)
+    if n == 0:
+        return labels.astype(np.int32), np.zeros(0, np.int64), np.zeros((0, 2))
+    rr, cc = np.nonzero(labels)  # only the frontier cells: few compared with the grid
+    ids = labels[rr, cc]
+    sizes = np.bincount(ids, minlength=n + 1)
+    sum_r = np.bincount(ids, weights=rr, minlength=n + 1)
+    sum_c = np.bincount(ids, weights=cc, minlength=n + 1)
+    keep = sizes * resolution_m >= min_size_m - 1e-9
+    keep[0] = False
+    lut = np.zeros(n + 1, dtype=np.int32)
+    lut[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+    cent = np.stack([sum_r[keep] / sizes[keep], sum_c[keep] / sizes[keep]], axis=1)
+    return lut[labels], sizes[keep].astype(np.int64), cent
+
+
+def find_frontiers(
+    free: np.ndarray,
+    unknown: np.ndarray,
+    costmap: CostMap,
+    reachable: np.ndarray,
+    params: FrontierParams | None = None,
+) -> list[Frontier]:
+    """Frontiers that have a goal: a non-lethal cell in `reachable` near the cluster.
+
+    free, unknown: (H, W) bool on costmap.geometry. reachable: (H, W) bool, cells the robot can
+    get to (e.g. np.isfinite(cost_to_go(...))). Clusters with no such cell within
+    goal_radius_m are left out (they are unreachable for now).
+    """
+    p = params or FrontierParams()
+    geo = costmap.geometry
+    reachable = np.asarray(reachable, dtype=bool)
+    if reachable.shape != geo.shape:
+        raise MappingError(f"reachable mask has shape {reachable.shape}, grid is {geo.shape}")
+    labels, sizes, cents = frontier_clusters(free, unknown, geo.resolution_m, p.min_size_m)
+    ok = reachable & costmap.traversable
+    r_cells = int(math.ceil(p.goal_radius_m / geo.resolution_m))
+    out: list[Frontier] = []
+    for i, sl in enumerate(ndimage.find_objects(labels), start=1):
+        if sl is None:
+            continue
+        r0 = max(0, sl[0].start - r_cells)
+        c0 = max(0, sl[1].start - r_cells)
+        r1 = min(geo.height, sl[0].stop + r_cells)
+        c1 = min(geo.width, sl[1].stop + r_cells)
+        cluster = labels[r0:r1, c0:c1] == i
+        near = ndimage.distance_transform_edt(~cluster) <= r_cells
+        cand = near & ok[r0:r1, c0:c1]
+        if not cand.any():
+            continue
+        cr, cc = np.nonzero(cand)
+        cen = cents[i - 1]
+        k = int(np.argmin((cr + r0 - cen[0]) ** 2 + (cc + c0 - cen[1]) ** 2))
+        goal = (int(cr[k] + r0), int(cc[k] + c0))
+        cr_all, cc_all = np.nonzero(cluster)
+        cells = np.stack([cr_all + r0, cc_all + c0], axis=1).astype(np.int64)
+        cx, cy = (float(v) for v in _cell_units_to_world(geo, cen[0], cen[1]))
+        gx, gy = (float(v) for v in geo.cell_to_world(goal[0], goal[1]))
+        out.append(
+            Frontier(
+                cells=cells,
+                centroid_xy_m=(cx, cy),
+                goal_cell=goal,
+                goal_xy_m=(gx, gy),
+                size_m=float(sizes[i - 1] * geo.resolution_m),
+            )
+        )
+    return out
+
+
+def information_gain_m2(
+    goal_xy_m: tuple[float, float],
+    unknown: np.ndarray,
+    occupied: np.ndarray,
+    geometry: GridGeometry,
+    range_m: float = 3.5,
+) -> float:
+    """Unknown area [m²] within range_m of the goal that a 360° sweep there could see.
+
+    Rays (one per cell of arc at range_m) are sampled every half cell; a ray stops at the
+    first occupied cell or the grid's edge; unknown cells do not stop it. Each unknown cell
+    hit by a ray is counted once.
+    """
+    unknown, occupied = _masks(unknown, occupied)
+    res = geometry.resolution_m
+    n_rays = max(8, int(math.ceil(2.0 * math.pi * range_m / res)))
+    ang = np.linspace(0.0, 2.0 * math.pi, n_rays, endpoint=False)
+    radii = np.arange(0.5 * res, range_m + 1e-9, 0.5 * res)
+    xs = goal_xy_m[0] + np.cos(ang)[:, None] * radii[None, :]
+    ys = goal_xy_m[1] + np.sin(ang)[:, None] * radii[None, :]
+    rc = geometry.world_to_cell(xs, ys)
+    inside = geometry.contains(rc[..., 0], rc[..., 1])
+    r = np.where(inside, rc[..., 0], 0)
+    c = np.where(inside, rc[..., 1], 0)
+    blocked = ~inside | occupied[r, c]
+    visible = ~np.logical_or.accumulate(blocked, axis=1)
+    seen = visible & unknown[r, c]
+    flat = (r * geometry.width + c)[seen]
+    return float(np.unique(flat).size * res * res)
+
+
+def score_frontiers(
+    frontiers: list[Frontier],
+    strategy: str,
+    robot_xy_m: tuple[float, float],
+    path_cost_m: np.ndarray,
+    unknown: np.ndarray,
+    occupied: np.ndarray,
+    geometry: GridGeometry,
+    params: FrontierParams | None = None,
+) -> list[ScoredFrontier]:
+    """Score every frontier with the named strategy, best first.
+
+    path_cost_m: (H, W) float64 from astar.cost_to_go (one wavefront costs every goal).
+    Frontiers whose goal has an infinite path cost are left out.
+    """
+    if strategy not in STRATEGIES:
+        raise MappingError(f"unknown frontier strategy {strategy!r}; expected one of {STRATEGIES}")
+    p = params or FrontierParams()
+    res = geometry.resolution_m
+    scored: list[ScoredFrontier] = []
+    for f in frontiers:
+        cost = float(path_cost_m[f.goal_cell])
+        if not math.isfinite(cost):
+            continue
+        if strategy == "utility":
+            gain = information_gain_m2(f.goal_xy_m, unknown, occupied, geometry, p.sensor_range_m)
+            score = gain - p.utility_lambda * cost
+        elif strategy == "nearest":
+            gain = 0.0
+            score = -cost
+        else:
+            # explore_lite: Euclidean distance [m] from the robot to the nearest frontier cell,
+            # multiplied by the resolution once more, exactly as frontier_search.cpp does.
+            gain = 0.0
+            xy = geometry.cell_to_world(f.cells[:, 0], f.cells[:, 1])
+            d = float(np.min(np.hypot(xy[:, 0] - robot_xy_m[0], xy[:, 1] - robot_xy_m[1])))
+            n_cells = f.cells.shape[0]
+            score = -(p.potential_scale * d * res - p.gain_scale * n_cells * res)
+        scored.append(ScoredFrontier(frontier=f, path_cost_m=cost, gain_m2=gain, score=score))
+    scored.sort(key=lambda s: -s.score)
+    return scored
+
+
+@dataclass(frozen=True)
+class BlacklistEntry:
+    """A failed goal [m, map frame] and the time [s, backend clock] it stops being excluded."""
+
+    x_m: float
+    y_m: float
+    expires_s: float
+
+
+@dataclass(frozen=True)
+class Blacklist:
+    """Failed goals: a goal within radius_m of an unexpired entry is excluded.
+
+    expiry_s [s]: how long a failure counts (explore_lite blacklists for good, which stops
+    exploration early when a goal was only briefly blocked).
+    """
+
+    radius_m: float = 0.5
+    expiry_s: float = 120.0
+    entries: tuple[BlacklistEntry, ...] = ()
+
+    def add(self, goal_xy_m: tuple[float, float], now_s: float) -> Blacklist:
+        """A new blacklist with this goal excluded until now_s + expiry_s (expired dropped)."""
+        entry = BlacklistEntry(goal_xy_m[0], goal_xy_m[1], now_s + self.expiry_s)
+        return replace(self, entries=(*self.prune(now_s).entries, entry))
+
+    def prune(self, now_s: float) -> Blacklist:
+        """The blacklist without its expired entries."""
+        return replace(self, entries=tuple(e for e in self.entries if e.expires_s > now_s))
+
+    def contains(self, goal_xy_m: tuple[float, float], now_s: float) -> bool:
+        """Whether the goal lies within radius_m of an entry still in force at now_s."""
+        return any(
+            e.expires_s > now_s
+            and math.hypot(goal_xy_m[0] - e.x_m, goal_xy_m[1] - e.y_m) <= self.radius_m
+            for e in self.entries
+        )
+
+
+@dataclass(frozen=True)
+class Hysteresis:
+    """Keep the current goal unless another scores at least `margin` more (score units).
+
+    match_radius_m [m]: a scored frontier whose goal lies this close to the current goal is
+    taken to be the current goal, re-scored on the new map.
+    """
+
+    margin: float = 2.0
+    match_radius_m: float = 0.75
+
+
+def select_goal(
+    scored: list[ScoredFrontier],
+    blacklist: Blacklist,
+    now_s: float,
+    current_goal_xy_m: tuple[float, float] | None = None,
+    hysteresis: Hysteresis | None = None,
+) -> ScoredFrontier:
+    """The frontier to pursue: the best non-blacklisted one, or the current one when the best
+    is not clearly better. Raises NoFrontierError when none is left."""
+    h = hysteresis or Hysteresis()
+    allowed = [s for s in scored if not blacklist.contains(s.frontier.goal_xy_m, now_s)]
+    if not allowed:
+        raise NoFrontierError(
+            f"no frontier left to explore ({len(scored)} scored, all blacklisted)"
+            if scored
+            else "no frontier left to explore"
+        )
+    best = max(allowed, key=lambda s: s.score)
+    if current_goal_xy_m is None:
+        return best
+    same = [
+        s
+        for s in allowed
+        if math.hypot(
+            s.frontier.goal_xy_m[0] - current_goal_xy_m[0],
+            s.frontier.goal_xy_m[1] - current_goal_xy_m[1],
+        )
+        <= h.match_radius_m
+    ]
+    if not same:
+        return best
+    current = max(same, key=lambda s: s.score)
+    return best if best.score > current.score + h.margin else current
+
+
+def _cell_units_to_world(geo: GridGeometry, row: float, col: float) -> tuple[float, float]:
+    """Fractional (row, col) of cell centres → (x, y) [m]."""
+    return (
+        geo.origin_x_m + (col + 0.5) * geo.resolution_m,
+        geo.origin_y_m + (row + 0.5) * geo.resolution_m,
+    )
+
+
+def _masks(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype != np.bool_ or b.dtype != np.bool_:
+        raise MappingError(f"masks must be bool, got dtypes {a.dtype} and {b.dtype}")
+    if a.shape != b.shape or a.ndim != 2:
+        raise MappingError(f"masks must be 2-D of one shape, got {a.shape} and {b.shape}")
+    return a, b

@@ -1,0 +1,296 @@
+"""A log-odds occupancy grid updated by vectorised ray casting of planar laser scans.
+
+Each scan adds `log_odds_free` once to every cell a beam passes through and `log_odds_hit`
+once to every cell a beam ends in (a hit wins over a pass in the same scan); values are
+clamped. The grid either grows to take in newly seen space or keeps fixed bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mapping.errors import GridError
+from mapping.geometry import GridGeometry, Pose2D
+from perception.sensors import LaserScan
+
+
+def _logit(p: float) -> float:
+    return math.log(p / (1.0 - p))
+
+
+@dataclass(frozen=True)
+class OccupancyParams:
+    """The inverse sensor model, the clamping bounds and the thresholds of the masks.
+
+    Log-odds are natural logarithms of p / (1 − p). A cell is *occupied* when its
+    probability is ≥ `occupied_thresh`, *free* when ≤ `free_thresh`, and *unknown* otherwise
+    (a cell never observed has p = 0.5). With the defaults one hit makes a cell occupied
+    (p = 0.70) and one pass makes it free (p = 0.40).
+    `grow_margin_m` is the space [m] added around the seen area whenever a growing grid grows.
+    """
+
+    log_odds_hit: float = 0.85
+    log_odds_free: float = -0.4
+    log_odds_min: float = -2.0
+    log_odds_max: float = 3.5
+    occupied_thresh: float = 0.65
+    free_thresh: float = 0.45
+    grow_margin_m: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not self.log_odds_hit > 0.0:
+            raise GridError(f"log_odds_hit {self.log_odds_hit} must be > 0")
+        if not self.log_odds_free < 0.0:
+            raise GridError(f"log_odds_free {self.log_odds_free} must be < 0")
+        if not self.log_odds_min < 0.0 < self.log_odds_max:
+            raise GridError(
+                f"clamping bounds [{self.log_odds_min}, {self.log_odds_max}] must contain 0"
+            )
+        if not 0.0 < self.free_thresh < 0.5 < self.occupied_thresh < 1.0:
+            raise GridError(
+                f"thresholds free {self.free_thresh} / occupied {self.occupied_thresh} must "
+                "satisfy 0 < free < 0.5 < occupied < 1"
+            )
+        if not (math.isfinite(self.grow_margin_m) and self.grow_margin_m >= 0.0):
+            raise GridError(f"grow_margin_m {self.grow_margin_m} must be ≥ 0")
+
+    @property
+    def occupied_log_odds(self) -> float:
+        """The occupied threshold as log-odds."""
+        return _logit(self.occupied_thresh)
+
+    @property
+    def free_log_odds(self) -> float:
+        """The free threshold as log-odds."""
+        return _logit(self.free_thresh)
+
+
+class OccupancyGrid:
+    """A float32 log-odds layer on a `GridGeometry` (row 0 at the smallest y, as in ROS).
+
+    Build one with `OccupancyGrid.growing(resolution_m)` (starts empty and grows, keeping
+    its cells on the lattice of multiples of the resolution) or
+    `OccupancyGrid.fixed(geometry)` (beams outside the bounds are cut off).
+    """
+
+    def __init__(
+        self,
+        geometry: GridGeometry,
+        log_odds: np.ndarray | None = None,
+        *,
+        params: OccupancyParams | None = None,
+        grows: bool = False,
+    ) -> None:
+        self._params = params or OccupancyParams()
+        self._grows = grows
+        self._geometry = geometry
+        if log_odds is None:
+            self._log_odds = np.zeros(geometry.shape, dtype=np.float32)
+        else:
+            if log_odds.shape != geometry.shape:
+                raise GridError(
+                    f"log-odds shape {log_odds.shape} does not match the grid {geometry.shape}"
+                )
+            if not np.all(np.isfinite(log_odds)):
+                raise GridError("log-odds layer contains NaN or inf")
+            self._log_odds = np.clip(
+                log_odds.astype(np.float32), self._params.log_odds_min, self._params.log_odds_max
+            )
+
+    @staticmethod
+    def growing(resolution_m: float = 0.05, params: OccupancyParams | None = None) -> OccupancyGrid:
+        """An empty grid (0 × 0 cells) that grows as scans see new space."""
+        return OccupancyGrid(GridGeometry(resolution_m, 0.0, 0.0, 0, 0), params=params, grows=True)
+
+    @staticmethod
+    def fixed(geometry: GridGeometry, params: OccupancyParams | None = None) -> OccupancyGrid:
+        """An all-unknown grid with fixed bounds."""
+        return OccupancyGrid(geometry, params=params, grows=False)
+
+    # ----------------------------------------------------------------- accessors
+    @property
+    def geometry(self) -> GridGeometry:
+        """The grid's geometry (changes when a growing grid grows)."""
+        return self._geometry
+
+    @property
+    def params(self) -> OccupancyParams:
+        """The sensor model and thresholds."""
+        return self._params
+
+    @property
+    def grows(self) -> bool:
+        """True when the grid enlarges itself to take in new space."""
+        return self._grows
+
+    @property
+    def log_odds(self) -> np.ndarray:
+        """(H, W) float32 log-odds, a read-only view (row 0 at the smallest y)."""
+        view = self._log_odds.view()
+        view.flags.writeable = False
+        return view
+
+    def copy(self) -> OccupancyGrid:
+        """An independent copy."""
+        return OccupancyGrid(
+            self._geometry, self._log_odds.copy(), params=self._params, grows=self._grows
+        )
+
+    def probability(self) -> np.ndarray:
+        """(H, W) float32 occupancy probability in [0, 1]; 0.5 where never observed."""
+        return (1.0 / (1.0 + np.exp(-self._log_odds))).astype(np.float32)
+
+    def occupied_mask(self) -> np.ndarray:
+        """(H, W) bool: probability ≥ `params.occupied_thresh`."""
+        return self._log_odds >= np.float32(self._params.occupied_log_odds)
+
+    def free_mask(self) -> np.ndarray:
+        """(H, W) bool: probability ≤ `params.free_thresh`."""
+        return self._log_odds <= np.float32(self._params.free_log_odds)
+
+    def unknown_mask(self) -> np.ndarray:
+        """(H, W) bool: neither free nor occupied (never observed, or undecided)."""
+        return ~(self.occupied_mask() | self.free_mask())
+
+    def to_ros(self) -> np.ndarray:
+        """(H, W) int8 ROS OccupancyGrid values: −1 where `unknown_mask()`, else round(100·p).
+
+        Row 0 is the smallest y, as in nav_msgs/OccupancyGrid's row-major data.
+        """
+        values = np.rint(self.probability() * 100.0).astype(np.int8)
+        values[self.unknown_mask()] = -1
+        return values
+
+    # ----------------------------------------------------------------- updates
+    def update(
+        self,
+        scan: LaserScan,
+        pose: Pose2D,
+        *,
+        max_range_m: float | None = None,
+        no_return_clear_m: float | None = None,
+    ) -> int:
+        """Integrate one scan taken with the scan frame at `pose` (map frame); returns beams used.
+
+        Per beam: NaN, −inf and ranges below `range_min` are skipped; a range ≥ `range_max`
+        (+inf, or range_max + inf_epsilon) is a ray with no return, which clears cells up to
+        `range_max` and marks nothing; other ranges clear up to the hit and mark the hit cell.
+        `max_range_m` [m], when given, shortens every ray to at most that length (a hit
+        beyond it counts as no return), as a mapper's usable range. `no_return_clear_m` [m],
+        when given, shortens rays with no return further; 0 skips them (for lasers whose
+        no-return code also means a failed reading, as the SICKs of the CARMEN logs).
+        """
+        ranges = np.asarray(scan.ranges, dtype=np.float64)
+        if ranges.size == 0:
+            return 0
+        reach_m = float(scan.range_max)
+        if max_range_m is not None:
+            if not (math.isfinite(max_range_m) and max_range_m > 0.0):
+                raise GridError(f"max_range_m {max_range_m} must be a positive number")
+            reach_m = min(reach_m, max_range_m)
+        if not (math.isfinite(reach_m) and reach_m > 0.0):
+            raise GridError(f"scan range_max {scan.range_max} must be a positive number")
+
+        clear_m = reach_m
+        if no_return_clear_m is not None:
+            if not (math.isfinite(no_return_clear_m) and no_return_clear_m >= 0.0):
+                raise GridError(f"no_return_clear_m {no_return_clear_m} must be ≥ 0")
+            clear_m = min(reach_m, no_return_clear_m)
+
+        with np.errstate(invalid="ignore"):
+            usable = ~np.isnan(ranges) & (ranges >= scan.range_min) & (ranges > 0.0)
+            hit = usable & (ranges < reach_m) & (ranges < scan.range_max)
+            if clear_m <= 0.0:
+                usable = hit
+        if not np.any(usable):
+            return 0
+        length_m = np.where(hit, ranges, clear_m)[usable]
+        hit = hit[usable]
+        angles = scan.angles_rad()[usable] + pose.yaw_rad
+        end_x = pose.x_m + length_m * np.cos(angles)
+        end_y = pose.y_m + length_m * np.sin(angles)
+        if self._grows:
+            self._grow_to_cover(
+                min(pose.x_m, float(end_x.min())),
+                max(pose.x_m, float(end_x.max())),
+                min(pose.y_m, float(end_y.min())),
+                max(pose.y_m, float(end_y.max())),
+            )
+        self._cast(pose, end_x, end_y, hit)
+        return int(length_m.size)
+
+    def _cast(self, pose: Pose2D, end_x: np.ndarray, end_y: np.ndarray, hit: np.ndarray) -> None:
+        g = self._geometry
+        res = g.resolution_m
+        # Continuous cell coordinates (col, row) of the ray start and ends.
+        c0 = (pose.x_m - g.origin_x_m) / res
+        r0 = (pose.y_m - g.origin_y_m) / res
+        dc = (end_x - g.origin_x_m) / res - c0
+        dr = (end_y - g.origin_y_m) / res - r0
+        # One sample per cell step along the major axis: an 8-connected DDA line.
+        steps = np.maximum(np.ceil(np.maximum(np.abs(dc), np.abs(dr))), 1.0)
+        n_free = np.where(hit, steps, steps + 1.0).astype(np.int64)  # no return: end cleared
+        k = int(n_free.max())
+        t = np.arange(k, dtype=np.float32)[None, :] / steps.astype(np.float32)[:, None]
+        cols_f = np.float32(c0) + t * dc.astype(np.float32)[:, None]
+        rows_f = np.float32(r0) + t * dr.astype(np.float32)[:, None]
+        take = np.arange(k)[None, :] < n_free[:, None]
+        end_c = np.floor(c0 + dc[hit]).astype(np.int64)
+        end_r = np.floor(r0 + dr[hit]).astype(np.int64)
+        if not self._grows:
+            take &= (rows_f >= 0) & (rows_f < g.height) & (cols_f >= 0) & (cols_f < g.width)
+            inside = (end_r >= 0) & (end_r < g.height) & (end_c >= 0) & (end_c < g.width)
+            end_r, end_c = end_r[inside], end_c[inside]
+        # Truncation is floor here: taken samples are ≥ 0 (a growing grid covers every ray; a
+        # float32 sample a hair below 0 truncates to 0, where it belongs).
+        cols = cols_f.astype(np.int32)
+        rows = rows_f.astype(np.int32)
+        if self._grows:
+            np.minimum(cols, g.width - 1, out=cols)
+            np.minimum(rows, g.height - 1, out=rows)
+            end_r = np.clip(end_r, 0, g.height - 1)
+            end_c = np.clip(end_c, 0, g.width - 1)
+        free_flat = (rows * np.int32(g.width) + cols)[take]
+        hit_flat = end_r * g.width + end_c
+        p = self._params
+        flat = self._log_odds.reshape(-1)
+        before_hit = flat[hit_flat]
+        # Fancy-index assignment writes each distinct cell once per scan, duplicates or not.
+        flat[free_flat] = np.maximum(flat[free_flat] + np.float32(p.log_odds_free), p.log_odds_min)
+        flat[hit_flat] = np.minimum(before_hit + np.float32(p.log_odds_hit), p.log_odds_max)
+
+    def _grow_to_cover(self, x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> None:
+        g = self._geometry
+        res = g.resolution_m
+        if g.width > 0 and g.height > 0:
+            x_end = g.origin_x_m + g.width * res
+            y_end = g.origin_y_m + g.height * res
+            if x_lo >= g.origin_x_m and y_lo >= g.origin_y_m and x_hi < x_end and y_hi < y_end:
+                return
+        margin = self._params.grow_margin_m
+        # Cell index bounds on the global lattice (cell i covers [i·res, (i+1)·res)).
+        lo_c = math.floor((x_lo - margin) / res)
+        hi_c = math.floor((x_hi + margin) / res)
+        lo_r = math.floor((y_lo - margin) / res)
+        hi_r = math.floor((y_hi + margin) / res)
+        if g.width > 0 and g.height > 0:
+            old_c = round(g.origin_x_m / res)
+            old_r = round(g.origin_y_m / res)
+            lo_c, hi_c = min(lo_c, old_c), max(hi_c, old_c + g.width - 1)
+            lo_r, hi_r = min(lo_r, old_r), max(hi_r, old_r + g.height - 1)
+        width, height = hi_c - lo_c + 1, hi_r - lo_r + 1
+        if width * height > 400_000_000:
+            raise GridError(
+                f"growing to {width}x{height} cells at {res} m: the scan reaches "
+                f"x [{x_lo:.1f}, {x_hi:.1f}] m, y [{y_lo:.1f}, {y_hi:.1f}] m"
+            )
+        layer = np.zeros((height, width), dtype=np.float32)
+        if g.width > 0 and g.height > 0:
+            r_off = round(g.origin_y_m / res) - lo_r
+            c_off = round(g.origin_x_m / res) - lo_c
+            layer[r_off : r_off + g.height, c_off : c_off + g.width] = self._log_odds
+        self._log_odds = layer
+        self._geometry = GridGeometry(res, lo_c * res, lo_r * res, width, height)

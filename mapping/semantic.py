@@ -1,0 +1,172 @@
+"""The semantic layer: place observations fused per room into a category distribution.
+
+Each place the robot classifies gives a probability vector over the eight categories of
+perception.categories. Observations in one room are fused by summing their log-probabilities
+(independent views, uniform prior), each probability floored so that one confident mistake
+cannot veto a category for good.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mapping.errors import MappingError
+from mapping.geometry import GridGeometry, Pose2D
+from perception.categories import CATEGORIES
+
+PROBABILITY_FLOOR = 1e-3
+"""Smallest probability used in the log-sum (a log-odds cap of about 6.9 nats per view)."""
+ASSIGN_RADIUS_M = 1.0
+"""A place that falls on no room cell (a door line, a wall cell) joins the nearest room cell
+within this distance [m]."""
+
+
+@dataclass(frozen=True, eq=False)
+class PlaceObservation:
+    """A classified place: the robot's pose [map frame] and P(category) in CATEGORIES order.
+
+    probabilities: (8,) float64, non-negative, summing to 1 (±1e-3); normalised on creation.
+    """
+
+    pose: Pose2D
+    probabilities: np.ndarray
+
+    def __post_init__(self) -> None:
+        p = np.asarray(self.probabilities, dtype=np.float64)
+        if p.shape != (len(CATEGORIES),):
+            raise MappingError(
+                f"place probabilities must have shape ({len(CATEGORIES)},), got {p.shape}"
+            )
+        total = float(p.sum()) if np.all(np.isfinite(p)) else math.nan
+        if not (np.all(p >= 0.0) and abs(total - 1.0) <= 1e-3):
+            values = np.round(p, 4).tolist()
+            raise MappingError(f"place probabilities {values} are not a distribution")
+        object.__setattr__(self, "probabilities", p / total)
+
+    @property
+    def label(self) -> str:
+        """The most probable category of this place alone."""
+        return CATEGORIES[int(np.argmax(self.probabilities))]
+
+
+@dataclass(frozen=True, eq=False)
+class RoomBelief:
+    """The fused belief of one room.
+
+    distribution: (8,) float64 posterior over CATEGORIES. entropy_bits: its Shannon entropy
+    [bit] (0 = certain, 3 = uniform over eight). observations: the places fused into it.
+    """
+
+    room_id: int
+    distribution: np.ndarray
+    observations: tuple[PlaceObservation, ...]
+
+    @property
+    def label(self) -> str:
+        """argmax_j p(label_j | z), the paper's Label(t) applied to the room."""
+        return CATEGORIES[int(np.argmax(self.distribution))]
+
+    @property
+    def entropy_bits(self) -> float:
+        """Shannon entropy of the distribution [bit]."""
+        p = self.distribution[self.distribution > 0.0]
+        return float(-(p * np.log2(p)).sum())
+
+
+def fuse_log_probabilities(
+    probabilities: np.ndarray, floor: float = PROBABILITY_FLOOR
+) -> np.ndarray:
+    """(K, 8) probability vectors → (8,) posterior ∝ exp(Σ_k log max(p_k, floor))."""
+    p = np.asarray(probabilities, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != len(CATEGORIES) or p.shape[0] == 0:
+        raise MappingError(f"need (K>0, {len(CATEGORIES)}) probabilities, got shape {p.shape}")
+    if not 0.0 < floor < 1.0 / len(CATEGORIES):
+        raise MappingError(f"probability floor {floor} must lie in (0, 1/{len(CATEGORIES)})")
+    log_sum = np.log(np.maximum(p, floor)).sum(axis=0)
+    log_sum -= log_sum.max()
+    post = np.exp(log_sum)
+    return post / post.sum()
+
+
+def room_of_point(rooms: np.ndarray, geometry: GridGeometry, x_m: float, y_m: float) -> int:
+    """Room id at a map position: the cell's label, else the nearest labelled cell within
+    ASSIGN_RADIUS_M. Raises MappingError when the point is outside the grid or far from rooms."""
+    rooms = _rooms(rooms, geometry)
+    row, col = (int(v) for v in geometry.world_to_cell(x_m, y_m))
+    if not bool(geometry.contains(row, col)):
+        raise MappingError(f"point ({x_m:.2f}, {y_m:.2f}) m lies outside the map")
+    if rooms[row, col] > 0:
+        return int(rooms[row, col])
+    r = int(math.ceil(ASSIGN_RADIUS_M / geometry.resolution_m))
+    r0, c0 = max(0, row - r), max(0, col - r)
+    win = rooms[r0 : row + r + 1, c0 : col + r + 1]
+    rr, cc = np.nonzero(win > 0)
+    if rr.size:
+        d2 = (rr + r0 - row) ** 2 + (cc + c0 - col) ** 2
+        k = int(np.argmin(d2))
+        if math.sqrt(float(d2[k])) * geometry.resolution_m <= ASSIGN_RADIUS_M:
+            return int(win[rr[k], cc[k]])
+    raise MappingError(
+        f"point ({x_m:.2f}, {y_m:.2f}) m is farther than {ASSIGN_RADIUS_M} m from every room"
+    )
+
+
+def fuse_rooms(
+    rooms: np.ndarray,
+    geometry: GridGeometry,
+    observations: list[PlaceObservation] | tuple[PlaceObservation, ...],
+    floor: float = PROBABILITY_FLOOR,
+) -> dict[int, RoomBelief]:
+    """Per room id (from a segment_rooms label image) the fused belief of its places.
+
+    rooms: (H, W) int, 0 = no room. Rooms without observations are absent from the result.
+    """
+    grouped: dict[int, list[PlaceObservation]] = {}
+    for obs in observations:
+        rid = room_of_point(rooms, geometry, obs.pose.x_m, obs.pose.y_m)
+        grouped.setdefault(rid, []).append(obs)
+    return {
+        rid: RoomBelief(
+            room_id=rid,
+            distribution=fuse_log_probabilities(np.stack([o.probabilities for o in obs]), floor),
+            observations=tuple(obs),
+        )
+        for rid, obs in sorted(grouped.items())
+    }
+
+
+def category_image(rooms: np.ndarray, beliefs: dict[int, RoomBelief]) -> np.ndarray:
+    """(H, W) int16 per-cell category index into CATEGORIES, −1 where the cell's room has no
+    belief or the cell is in no room."""
+    rooms = np.asarray(rooms)
+    lut = np.full(int(rooms.max(initial=0)) + 1, -1, dtype=np.int16)
+    for rid, b in beliefs.items():
+        if 0 < rid < lut.size:
+            lut[rid] = CATEGORIES.index(b.label)
+    out = lut[np.clip(rooms, 0, None)]
+    out[rooms <= 0] = -1
+    return out
+
+
+def category_at(categories: np.ndarray, geometry: GridGeometry, x_m: float, y_m: float) -> str:
+    """The category painted at a map position. Raises MappingError outside the grid or where
+    no category is painted."""
+    row, col = (int(v) for v in geometry.world_to_cell(x_m, y_m))
+    if not bool(geometry.contains(row, col)):
+        raise MappingError(f"point ({x_m:.2f}, {y_m:.2f}) m lies outside the map")
+    idx = int(categories[row, col])
+    if idx < 0:
+        raise MappingError(f"no category is known at ({x_m:.2f}, {y_m:.2f}) m")
+    return CATEGORIES[idx]
+
+
+def _rooms(rooms: np.ndarray, geometry: GridGeometry) -> np.ndarray:
+    arr = np.asarray(rooms)
+    if arr.shape != geometry.shape:
+        raise MappingError(f"room image has shape {arr.shape}, the grid is {geometry.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        raise MappingError(f"room image must be integer, got dtype {arr.dtype}")
+    return arr

@@ -1,0 +1,48 @@
+"""`semantic-explorer map-log LOG --out DIR`: an occupancy grid map from a CARMEN laser log."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the `map-log` command."""
+    cmd = subparsers.add_parser(
+        "map-log",
+        help="build an occupancy grid from a CARMEN log (FLASER + corrected poses)",
+        description="Writes DIR/map.yaml, DIR/map.pgm (ROS map_server format) and DIR/map.png.",
+    )
+    cmd.add_argument("log", help="CARMEN log, plain or .gz")
+    cmd.add_argument("--out", required=True, help="output folder")
+    cmd.add_argument("--resolution", type=float, default=0.05, help="cell size [m] (0.05)")
+    cmd.add_argument("--max-range", type=float, default=20.0, help="usable laser range [m] (20)")
+    cmd.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from mapping.carmen_log import map_log, read_carmen_log
+    from mapping.errors import GridError
+    from mapping.map_files import save_map
+
+    if not args.resolution > 0.0:
+        raise GridError(f"--resolution {args.resolution} must be > 0")
+    log = read_carmen_log(args.log)
+    if not log.scans:
+        raise GridError(f"{args.log}: no usable FLASER records")
+    grid = map_log(log, resolution_m=args.resolution, max_range_m=args.max_range)
+    out = Path(args.out)
+    yaml_path = save_map(grid, out / "map.yaml")
+    g = grid.geometry
+    skipped = (
+        f"; skipped {log.skipped_nan_pose} with NaN poses, {log.skipped_empty} empty"
+        if log.skipped_nan_pose or log.skipped_empty
+        else ""
+    )
+    print(
+        f"{len(log.scans)} scans{skipped} -> {g.width}x{g.height} cells at "
+        f"{g.resolution_m} m: {yaml_path}",
+        file=sys.stdout,
+    )
+    return 0

@@ -1,0 +1,112 @@
+"""A*: optimality against skimage's MCP, properties, shortcutting, errors, the wavefront."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from skimage.graph import MCP_Geometric
+
+from mapping.astar import cost_to_go, grid_astar, plan_path
+from mapping.costmap import CostmapParams, build_costmap
+from mapping.errors import NoPathError
+from mapping.geometry import GridGeometry
+
+RES = 0.05
+
+
+def _room(n: int = 60, wall_gap: bool = True) -> tuple[np.ndarray, GridGeometry]:
+    occ = np.zeros((n, n), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[:, n // 2] = True
+    if wall_gap:
+        occ[n // 2 - 6 : n // 2 + 6, n // 2] = False
+    return occ, GridGeometry(RES, 0.0, 0.0, n, n)
+
+
+def test_matches_mcp_geometric_cost_with_wall_cost() -> None:
+    occ, geo = _room()
+    cm = build_costmap(occ, np.zeros_like(occ), geo, CostmapParams(wall_cost_scale=3.0))
+    s, g = (10, 10), (50, 50)
+    cells, cost = grid_astar(cm.cost, s, g, RES)
+    mcp = MCP_Geometric(cm.cost, fully_connected=True)
+    cum, _ = mcp.find_costs([s], [g], find_all_ends=True)
+    assert cost == pytest.approx(cum[g] * RES, rel=1e-9)
+    assert tuple(cells[0]) == s and tuple(cells[-1]) == g
+
+
+def test_path_is_in_metres_and_shortcut_is_shorter() -> None:
+    occ, geo = _room()
+    cm = build_costmap(occ, np.zeros_like(occ), geo)
+    path = plan_path(cm, (0.5, 0.5), (2.5, 2.5))
+    assert path.points_m.shape[1] == 2
+    assert np.allclose(path.points_m[0], (0.5, 0.5)) and np.allclose(path.points_m[-1], (2.5, 2.5))
+    assert len(path.points_m) < len(path.cells)
+    assert path.length_m <= path.cost + 1e-9
+
+
+def test_no_path_names_start_and_goal() -> None:
+    occ, geo = _room(wall_gap=False)
+    cm = build_costmap(occ, np.zeros_like(occ), geo)
+    with pytest.raises(NoPathError, match=r"\(0\.50, 0\.50\) to \(2\.50, 2\.50\)"):
+        plan_path(cm, (0.5, 0.5), (2.5, 2.5))
+    with pytest.raises(NoPathError, match="inflated obstacle"):
+        plan_path(cm, (0.5, 0.5), (1.5, 1.5))
+    with pytest.raises(NoPathError, match="outside"):
+        plan_path(cm, (0.5, 0.5), (9.0, 9.0))
+
+
+def test_start_in_inflated_zone_escapes_to_nearest_free_cell() -> None:
+    occ, geo = _room()
+    cm = build_costmap(occ, np.zeros_like(occ), geo)
+    start = (0.08, 0.5)  # 1.6 cells from the outer wall: inside the 0.23 m lethal zone
+    assert not cm.traversable[cm.cell_of(*start)]
+    path = plan_path(cm, start, (1.0, 1.0))
+    assert cm.traversable[tuple(path.cells[0])]
+    assert np.allclose(path.points_m[0], start)
+
+
+def test_wavefront_equals_astar_costs() -> None:
+    occ, geo = _room()
+    cm = build_costmap(occ, np.zeros_like(occ), geo, CostmapParams(wall_cost_scale=1.0))
+    start_xy = tuple(geo.cell_to_world(10, 10))
+    wave = cost_to_go(cm, (float(start_xy[0]), float(start_xy[1])))
+    for goal in [(50, 50), (40, 12), (12, 45)]:
+        _, cost = grid_astar(cm.cost, (10, 10), goal, RES)
+        assert wave[goal] == pytest.approx(cost, rel=1e-9)
+    assert np.all(np.isinf(wave[~cm.traversable]))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    s=st.tuples(st.integers(2, 37), st.integers(2, 37)),
+    g=st.tuples(st.integers(2, 37), st.integers(2, 37)),
+)
+def test_path_properties(seed: int, s: tuple[int, int], g: tuple[int, int]) -> None:
+    rng = np.random.default_rng(seed)
+    occ = rng.random((40, 40)) < 0.04
+    geo = GridGeometry(RES, 0.0, 0.0, 40, 40)
+    cm = build_costmap(occ, np.zeros_like(occ), geo, CostmapParams(inflation_margin_m=0.0))
+    assume(bool(cm.traversable[s]))  # a lethal start is escaped first: tested elsewhere
+    sxy, gxy = geo.cell_to_world(*s), geo.cell_to_world(*g)
+    try:
+        path = plan_path(cm, (float(sxy[0]), float(sxy[1])), (float(gxy[0]), float(gxy[1])))
+    except NoPathError:
+        wave = cost_to_go(cm, (float(sxy[0]), float(sxy[1])))
+        assert not cm.traversable[g] or math.isinf(wave[g])
+        return
+    steps = np.abs(np.diff(path.cells, axis=0))
+    assert np.all(steps.max(axis=1) == 1)  # 8-connected
+    assert cm.traversable[path.cells[:, 0], path.cells[:, 1]].all()  # collision-free
+    # every shortcut segment stays in traversable cells (sampled densely)
+    for a, b in zip(path.points_m[:-1], path.points_m[1:], strict=True):
+        t = np.linspace(0.0, 1.0, 200)[:, None]
+        rc = geo.world_to_cell(*(a + (b - a) * t).T)
+        assert cm.traversable[rc[:, 0], rc[:, 1]].all()
+    straight = math.dist(path.points_m[0], path.points_m[-1])
+    assert path.length_m >= straight - 1e-9
+    assert path.cost >= straight - RES * math.sqrt(2)

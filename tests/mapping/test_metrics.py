@@ -1,0 +1,59 @@
+"""Coverage metric: explored fraction of the reachable free space, across grid extents."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mapping.errors import GridError
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.map_files import MapFile
+from mapping.metrics import explored_fraction
+from mapping.occupancy import OccupancyGrid
+from perception.sensors import LaserScan
+
+
+def _map_free_left_half() -> MapFile:
+    """A 4 m × 2 m map at 0.05 m whose left half (x < 2) is free."""
+    g = GridGeometry(0.05, 0.0, 0.0, 80, 40)
+    occ = np.full(g.shape, -1, np.int8)
+    occ[:, :40] = 0
+    return MapFile(occ, g)
+
+
+def test_half_explored_at_the_same_grid() -> None:
+    m = _map_free_left_half()
+    truth = np.ones(m.geometry.shape, bool)
+    assert explored_fraction(m, truth, m.geometry) == pytest.approx(0.5)
+
+
+def test_truth_on_a_coarser_larger_grid() -> None:
+    m = _map_free_left_half()
+    # Truth at 0.1 m over 8 m × 2 m: free everywhere; the map covers x ∈ [0, 4) and knows
+    # x ∈ [0, 2) as free, so a quarter of the truth is explored.
+    truth_geometry = GridGeometry(0.1, -2.0, 0.0, 80, 20)
+    truth = np.ones(truth_geometry.shape, bool)
+    assert explored_fraction(m, truth, truth_geometry) == pytest.approx(0.25)
+    # Only the truth's free cells count.
+    truth[:, :20] = False  # x < 0 is not reachable free space
+    assert explored_fraction(m, truth, truth_geometry) == pytest.approx(1 / 3)
+
+
+def test_an_occupancy_grid_after_a_scan() -> None:
+    grid = OccupancyGrid.growing(0.05)
+    scan = LaserScan(-math.pi, math.pi, math.pi / 360, 0.0, 1.0, np.full(720, np.inf, np.float32))
+    grid.update(scan, Pose2D(0.0, 0.0, 0.0))  # clears a disc of radius 1 m
+    truth_geometry = GridGeometry(0.02, -2.0, -2.0, 200, 200)
+    xy = truth_geometry.cell_to_world(*np.indices(truth_geometry.shape))
+    truth = np.hypot(xy[..., 0], xy[..., 1]) < 2.0
+    assert explored_fraction(grid, truth, truth_geometry) == pytest.approx(0.25, abs=0.02)
+
+
+def test_bad_truth_raises() -> None:
+    m = _map_free_left_half()
+    with pytest.raises(GridError, match="no free cells"):
+        explored_fraction(m, np.zeros(m.geometry.shape, bool), m.geometry)
+    with pytest.raises(GridError, match="bool of shape"):
+        explored_fraction(m, np.ones((3, 3), bool), m.geometry)

@@ -1,0 +1,209 @@
+"""OccupancyGrid: ray casting on synthetic scenes with known answers, growth, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mapping.errors import GridError
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.occupancy import OccupancyGrid, OccupancyParams
+from perception.sensors import LaserScan
+
+RES = 0.05
+
+
+def _scan(
+    ranges: list[float] | np.ndarray,
+    angle_min: float = -math.pi,
+    span: float = 2 * math.pi,
+    range_min: float = 0.05,
+    range_max: float = 3.5,
+) -> LaserScan:
+    r = np.asarray(ranges, dtype=np.float32)
+    inc = span / r.size
+    return LaserScan(angle_min, angle_min + span, inc, range_min, range_max, r)
+
+
+def _box_ranges(pose: Pose2D, angles: np.ndarray, half: float) -> np.ndarray:
+    """Exact ranges from `pose` to the walls of the square [-half, half]² (ray–box exit)."""
+    dx, dy = np.cos(angles + pose.yaw_rad), np.sin(angles + pose.yaw_rad)
+    with np.errstate(divide="ignore"):
+        tx = np.where(dx > 0, (half - pose.x_m) / dx, (-half - pose.x_m) / dx)
+        ty = np.where(dy > 0, (half - pose.y_m) / dy, (-half - pose.y_m) / dy)
+    return np.minimum(np.abs(tx), np.abs(ty))
+
+
+def test_single_beam_marks_free_cells_then_the_hit() -> None:
+    g = OccupancyGrid.fixed(GridGeometry(RES, 0.0, 0.0, 40, 3))
+    # One beam along +x from the centre of cell (1, 0), hitting at x = 1.025 (cell col 20).
+    scan = LaserScan(0.0, 0.0, 0.1, 0.0, 3.5, np.array([1.0], dtype=np.float32))
+    assert g.update(scan, Pose2D(0.025, 0.075, 0.0)) == 1
+    row = g.to_ros()[1]
+    assert np.all(row[:20] == round(100 / (1 + math.exp(0.4))))  # free once: p = 0.40
+    assert row[20] == round(100 / (1 + math.exp(-0.85)))  # hit once: p = 0.70
+    assert np.all(row[21:] == -1)
+    assert np.all(g.to_ros()[[0, 2]] == -1)
+    assert g.occupied_mask()[1].nonzero()[0].tolist() == [20]
+
+
+def test_circle_of_hits_around_the_robot() -> None:
+    g = OccupancyGrid.growing(RES)
+    g.update(_scan(np.full(720, 1.0)), Pose2D(0.0, 0.0, 0.0))
+    rows, cols = np.nonzero(g.occupied_mask())
+    xy = g.geometry.cell_to_world(rows, cols)
+    d = np.hypot(xy[:, 0], xy[:, 1])
+    assert np.all(np.abs(d - 1.0) <= RES * math.sqrt(2) / 2 + 1e-9)
+    fr, fc = np.nonzero(g.free_mask())
+    fd = np.hypot(*g.geometry.cell_to_world(fr, fc).T)
+    assert fd.max() < 1.0 + RES
+    assert g.free_mask()[
+        g.geometry.world_to_cell(0.5, 0.0)[0], g.geometry.world_to_cell(0.5, 0.0)[1]
+    ]
+
+
+def test_box_room_from_several_poses_is_mapped_with_walls_on_the_walls() -> None:
+    half = 1.51  # the walls run through cell centres, away from cell borders
+    g = OccupancyGrid.fixed(GridGeometry(RES, -2.0, -2.0, 80, 80))
+    angles = -math.pi + 2 * math.pi / 720 * np.arange(720)
+    for pose in (Pose2D(0.0, 0.0, 0.0), Pose2D(0.7, -0.4, 1.0), Pose2D(-0.6, 0.8, -2.0)):
+        g.update(_scan(_box_ranges(pose, angles, half)), pose)
+    rows, cols = np.nonzero(g.occupied_mask())
+    xy = g.geometry.cell_to_world(rows, cols)
+    to_wall = half - np.maximum(np.abs(xy[:, 0]), np.abs(xy[:, 1]))
+    assert np.all(np.abs(to_wall) <= RES / 2)  # every occupied cell is a wall cell
+    inside = g.geometry.world_to_cell(np.array([0.0, 1.2, -1.2]), np.array([0.0, -1.2, 1.2]))
+    assert np.all(g.free_mask()[inside[:, 0], inside[:, 1]])
+    outside = g.geometry.world_to_cell(1.8, 1.8)
+    assert g.unknown_mask()[outside[0], outside[1]]
+    # The walls are closed: along the top wall every column has a wall cell.
+    top = g.occupied_mask()[g.geometry.world_to_cell(0.0, half)[0]]
+    assert top[g.geometry.world_to_cell(-1.4, 0)[1] : g.geometry.world_to_cell(1.4, 0)[1]].all()
+
+
+def test_no_return_clears_only_up_to_range_max() -> None:
+    g = OccupancyGrid.fixed(GridGeometry(RES, -5.0, -5.0, 200, 200))
+    g.update(_scan([math.inf] * 4, range_max=2.0), Pose2D(0.0, 0.0, 0.0))
+    rows, cols = np.nonzero(g.free_mask())
+    d = np.hypot(*g.geometry.cell_to_world(rows, cols).T)
+    assert 2.0 - RES < d.max() <= 2.0 + RES
+    assert not g.occupied_mask().any()
+    # range_max + inf_epsilon (use_inf false) reads as no return too.
+    h = OccupancyGrid.fixed(g.geometry)
+    h.update(_scan([3.0] * 4, range_max=2.0), Pose2D(0.0, 0.0, 0.0))
+    assert not h.occupied_mask().any()
+    assert np.array_equal(h.free_mask(), g.free_mask())
+
+
+def test_no_return_clear_m_zero_skips_those_rays() -> None:
+    g = OccupancyGrid.growing(RES)
+    used = g.update(
+        _scan([math.inf, 1.0, math.inf, math.inf]), Pose2D(0, 0, 0), no_return_clear_m=0
+    )
+    assert used == 1
+    assert g.occupied_mask().sum() == 1
+
+
+def test_invalid_beams_are_skipped_and_an_empty_scan_changes_nothing() -> None:
+    g = OccupancyGrid.growing(RES)
+    g.update(_scan([1.0] * 8), Pose2D(0, 0, 0))
+    before = g.log_odds.copy()
+    empty = LaserScan(0.0, 1.0, 0.1, 0.0, 3.5, np.zeros(0, np.float32))
+    assert g.update(empty, Pose2D(0, 0, 0)) == 0
+    assert g.update(_scan([math.nan, -math.inf, 0.01, math.nan]), Pose2D(0, 0, 0)) == 0
+    assert np.array_equal(g.log_odds, before)
+
+
+def test_a_cell_is_updated_once_per_scan_and_a_hit_wins_over_a_pass() -> None:
+    g = OccupancyGrid.fixed(GridGeometry(RES, 0.0, 0.0, 40, 40))
+    pose = Pose2D(0.025, 0.025, 0.0)
+    # Three nearly parallel beams ending in the same cell; a fourth passing through it.
+    scan = LaserScan(0.0, 0.002, 0.001, 0.0, 3.5, np.array([1.0, 1.0, 1.0], np.float32))
+    g.update(scan, pose)
+    end = g.geometry.world_to_cell(1.025, 0.025)
+    assert g.log_odds[end[0], end[1]] == pytest.approx(0.85)
+    g2 = OccupancyGrid.fixed(g.geometry)
+    g2.update(LaserScan(0.0, 0.001, 0.001, 0.0, 3.5, np.array([1.0, 1.5], np.float32)), pose)
+    assert g2.log_odds[end[0], end[1]] == pytest.approx(0.85)
+
+
+def test_log_odds_are_clamped() -> None:
+    p = OccupancyParams()
+    g = OccupancyGrid.growing(RES, p)
+    for _ in range(50):
+        g.update(_scan([1.0] * 90), Pose2D(0, 0, 0))
+    assert g.log_odds.max() == pytest.approx(p.log_odds_max)
+    assert g.log_odds.min() == pytest.approx(p.log_odds_min)
+
+
+def test_growth_keeps_old_cells_where_they_were() -> None:
+    g = OccupancyGrid.growing(RES)
+    g.update(_scan([1.0] * 90), Pose2D(0, 0, 0))
+    first = g.geometry
+    occupied_xy = {
+        tuple(np.round(v, 6)) for v in first.cell_to_world(*np.nonzero(g.occupied_mask()))
+    }
+    g.update(_scan([1.0] * 90), Pose2D(10.0, -7.0, 0.3))
+    assert g.geometry.width > first.width and g.geometry.height > first.height
+    for origin in (g.geometry.origin_x_m, g.geometry.origin_y_m):
+        assert abs(origin / RES - round(origin / RES)) < 1e-6  # on the lattice
+    now = g.geometry.cell_to_world(*np.nonzero(g.occupied_mask()))
+    now_xy = {tuple(np.round(v, 6)) for v in now}
+    assert occupied_xy <= now_xy
+
+
+def test_fixed_grid_cuts_rays_at_its_bounds() -> None:
+    geometry = GridGeometry(RES, 0.0, 0.0, 20, 20)
+    g = OccupancyGrid.fixed(geometry)
+    g.update(_scan([3.0] * 90), Pose2D(0.5, 0.5, 0.0))
+    assert g.geometry == geometry
+    assert not g.occupied_mask().any()
+    assert g.free_mask().sum() > 200
+
+
+def test_to_ros_matches_the_masks() -> None:
+    g = OccupancyGrid.growing(RES)
+    g.update(_scan([1.0] * 180), Pose2D(0, 0, 0))
+    g.update(_scan([1.3] * 180), Pose2D(0.1, 0, 0))
+    ros = g.to_ros()
+    assert ros.dtype == np.int8
+    assert np.array_equal(ros == -1, g.unknown_mask())
+    assert np.all(ros[g.occupied_mask()] >= 65)
+    assert np.all(ros[g.free_mask()] <= 45)
+
+
+def test_bad_parameters_raise() -> None:
+    with pytest.raises(GridError, match="log_odds_free"):
+        OccupancyParams(log_odds_free=0.2)
+    with pytest.raises(GridError, match="thresholds"):
+        OccupancyParams(free_thresh=0.6)
+    g = OccupancyGrid.growing(RES)
+    with pytest.raises(GridError, match="max_range_m"):
+        g.update(_scan([1.0]), Pose2D(0, 0, 0), max_range_m=-1.0)
+    with pytest.raises(GridError, match="does not match"):
+        OccupancyGrid(GridGeometry(RES, 0, 0, 3, 3), np.zeros((2, 2), np.float32))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.floats(-3.0, 3.0),
+    st.floats(-3.0, 3.0),
+    st.floats(-math.pi, math.pi),
+    st.lists(st.floats(0.1, 4.0), min_size=1, max_size=64),
+)
+def test_every_hit_cell_holds_a_beam_end(
+    x: float, y: float, yaw: float, ranges: list[float]
+) -> None:
+    g = OccupancyGrid.growing(RES)
+    scan = _scan(ranges)
+    g.update(scan, Pose2D(x, y, yaw))
+    r = scan.ranges.astype(np.float64)
+    a = scan.angles_rad() + yaw
+    hits = r < scan.range_max
+    ends = g.geometry.world_to_cell(x + r[hits] * np.cos(a[hits]), y + r[hits] * np.sin(a[hits]))
+    expected = {tuple(c) for c in ends.tolist()}
+    assert {tuple(c) for c in np.argwhere(g.occupied_mask()).tolist()} == expected

@@ -1,0 +1,77 @@
+"""Semantic layer: log-probability fusion with a floor, room assignment, label images."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mapping.errors import MappingError
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.semantic import (
+    PlaceObservation,
+    category_at,
+    category_image,
+    fuse_log_probabilities,
+    fuse_rooms,
+    room_of_point,
+)
+from perception.categories import CATEGORIES
+
+GEO = GridGeometry(0.1, 0.0, 0.0, 40, 20)
+
+
+def _rooms() -> np.ndarray:
+    rooms = np.zeros(GEO.shape, np.int32)
+    rooms[:, :19] = 1
+    rooms[:, 21:] = 2
+    return rooms
+
+
+def _onehot(k: int, p: float = 0.9) -> np.ndarray:
+    v = np.full(8, (1 - p) / 7)
+    v[k] = p
+    return v
+
+
+def test_fusion_is_normalised_product_with_floor() -> None:
+    a, b = _onehot(0, 0.6), _onehot(1, 0.7)
+    post = fuse_log_probabilities(np.stack([a, b]))
+    expect = a * b / (a * b).sum()
+    assert np.allclose(post, expect)
+    zero = np.zeros(8)
+    zero[2] = 1.0
+    # one certain view does not veto the category of three others
+    post = fuse_log_probabilities(np.stack([zero, _onehot(4), _onehot(4), _onehot(4)]))
+    assert CATEGORIES[int(np.argmax(post))] == "office"
+    assert post[4] > 0 and post.sum() == pytest.approx(1.0)
+
+
+def test_rooms_fused_separately_and_painted() -> None:
+    obs = [
+        PlaceObservation(Pose2D(0.5, 1.0, 0.0), _onehot(0)),
+        PlaceObservation(Pose2D(1.0, 1.0, 0.0), _onehot(0, 0.5)),
+        PlaceObservation(Pose2D(3.0, 1.0, 0.0), _onehot(7)),
+        PlaceObservation(Pose2D(1.95, 1.0, 0.0), _onehot(0)),  # on the gap: nearest room
+    ]
+    beliefs = fuse_rooms(_rooms(), GEO, obs)
+    assert beliefs[1].label == "corridor" and len(beliefs[1].observations) == 3
+    assert beliefs[2].label == "water_room"
+    assert 0.0 < beliefs[1].entropy_bits < beliefs[2].entropy_bits + 3.0
+    img = category_image(_rooms(), beliefs)
+    assert img.dtype == np.int16 and img[5, 5] == 0 and img[5, 30] == 7 and img[5, 20] == -1
+    assert category_at(img, GEO, 3.0, 1.0) == "water_room"
+    with pytest.raises(MappingError, match="no category"):
+        category_at(img, GEO, 2.05, 1.0)
+
+
+def test_bad_observations() -> None:
+    with pytest.raises(MappingError, match="shape"):
+        PlaceObservation(Pose2D(0, 0, 0), np.ones(7) / 7)
+    with pytest.raises(MappingError, match="not a distribution"):
+        PlaceObservation(Pose2D(0, 0, 0), np.ones(8))
+    with pytest.raises(MappingError, match="outside"):
+        room_of_point(_rooms(), GEO, 10.0, 1.0)
+    far = np.zeros(GEO.shape, np.int32)
+    far[:, :2] = 1
+    with pytest.raises(MappingError, match="farther"):
+        room_of_point(far, GEO, 3.5, 1.0)
