@@ -1,7 +1,7 @@
 """Occupancy-grid figures: vectorised updates against a per-ray Python Bresenham, side by side,
 and the seconds to map whole CARMEN logs. Prints a Markdown table.
 
-    python bench/mapping_grid.py [--scans 400] [--peer-scans 20]
+    python -m bench.mapping_grid [--scans 400] [--peer-scans 20]
 """
 
 from __future__ import annotations
@@ -87,11 +87,11 @@ def peer_update(
         log_odds[r, c] = min(log_odds[r, c] + p.log_odds_hit, p.log_odds_max)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scans", type=int, default=400)
     parser.add_argument("--peer-scans", type=int, default=20)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
     scans = _scans(args.scans, rng)
     geometry = GridGeometry(RES_M, -8.0, -8.0, 320, 320)

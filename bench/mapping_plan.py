@@ -1,6 +1,6 @@
 """Benchmarks of frontiers, A* and room segmentation against their peers, side by side.
 
-    python bench/mapping_plan.py [--quick]
+    python -m bench.mapping_plan [--quick]
 
 Prints Markdown tables: frontier detection vs a plain Python BFS in the style of explore_lite,
 A* vs skimage.graph.MCP_Geometric on the same cost map, room segmentation per shared plan.
@@ -197,10 +197,10 @@ def bench_rooms() -> list[str]:
     return rows
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="1000x1000 frontiers only")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     sizes = [1000] if args.quick else [1000, 2000]
     for title, rows in (
         ("Frontier detection", bench_frontiers(sizes)),

@@ -92,7 +92,9 @@ class World:
 
     walls: (H, W) bool, True where a wall stands (full height, door openings excluded).
     room_labels: (H, W) int32, the id of the room each floor cell belongs to, 0 elsewhere.
-    outside: (H, W) bool, True for cells outside the building (neither room nor wall).
+    openings: (H, W) bool or None, floor cells of door openings that belong to no room (the
+        gap cut through a wall, or a floor plan's door line); None means no such cells.
+    outside: (H, W) bool, True for cells outside the building (neither room, opening nor wall).
     """
 
     name: str
@@ -105,6 +107,7 @@ class World:
     start: Pose2D
     seed: int
     wall_height_m: float = 2.8
+    openings: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         shape = self.geometry.shape
@@ -112,11 +115,25 @@ class World:
             raise ValueError(
                 f"world layers {self.walls.shape}/{self.room_labels.shape} differ from grid {shape}"
             )
+        if self.openings is not None and self.openings.shape != shape:
+            raise ValueError(f"openings layer {self.openings.shape} differs from grid {shape}")
+
+    @cached_property
+    def opening_mask(self) -> np.ndarray:
+        """(H, W) bool: door-opening floor cells that belong to no room (all False if none)."""
+        if self.openings is None:
+            return np.zeros(self.geometry.shape, dtype=bool)
+        return self.openings.astype(bool) & ~self.walls
+
+    @cached_property
+    def floor(self) -> np.ndarray:
+        """(H, W) bool: every cell the robot may stand on: room floor and door openings."""
+        return (self.room_labels > 0) | self.opening_mask
 
     @cached_property
     def outside(self) -> np.ndarray:
-        """(H, W) bool: cells that are neither wall nor room floor."""
-        return ~self.walls & (self.room_labels == 0)
+        """(H, W) bool: cells that are neither wall, room floor nor door opening."""
+        return ~self.walls & ~self.floor
 
     def room(self, room_id: int) -> Room:
         """The room with this id (KeyError naming it when absent)."""
@@ -172,16 +189,29 @@ class World:
 
     @cached_property
     def doorway_mask(self) -> np.ndarray:
-        """(H, W) bool: floor cells within `DOORWAY_RADIUS_M` of a door opening."""
-        mask = np.zeros(self.geometry.shape, dtype=bool)
+        """(H, W) bool: floor cells within `DOORWAY_RADIUS_M` of a door opening (its centre or
+        its opening cells), on either side of it: in the two rooms it joins or in the
+        opening itself, never through a wall into a third room."""
+        geo = self.geometry
+        res = geo.resolution_m
+        mask = np.zeros(geo.shape, dtype=bool)
+        openings = self.opening_mask
+        reach = int(math.ceil(DOORWAY_RADIUS_M / res)) + 2
         for door in self.doors:
-            row, col = self.geometry.world_to_cell(door.x_m, door.y_m)
-            if self.geometry.contains(row, col):
-                mask[row, col] = True
-        if not mask.any():
-            return mask
-        dist = ndimage.distance_transform_edt(~mask) * self.geometry.resolution_m
-        return (dist <= DOORWAY_RADIUS_M) & (self.room_labels > 0)
+            row, col = (int(v) for v in geo.world_to_cell(door.x_m, door.y_m))
+            half = reach + int(math.ceil(door.width_m / 2 / res))
+            r0, r1 = max(row - half, 0), min(row + half + 1, geo.height)
+            c0, c1 = max(col - half, 0), min(col + half + 1, geo.width)
+            if r0 >= r1 or c0 >= c1:
+                continue
+            seed = openings[r0:r1, c0:c1].copy()
+            if geo.contains(row, col):
+                seed[row - r0, col - c0] = True
+            near = ndimage.distance_transform_edt(~seed) * res <= DOORWAY_RADIUS_M
+            labels = self.room_labels[r0:r1, c0:c1]
+            sides = np.isin(labels, door.rooms) | openings[r0:r1, c0:c1]
+            mask[r0:r1, c0:c1] |= near & sides
+        return mask
 
     @cached_property
     def category_map(self) -> np.ndarray:

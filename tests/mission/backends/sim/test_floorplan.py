@@ -1,0 +1,106 @@
+"""The floor-plan builder: rooms equal the ground truth, doors from door lines, bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from mission.backends.sim.errors import WorldSpecError
+from mission.backends.sim.floorplan import (
+    MIN_ROOM_AREA_M2,
+    RoomShape,
+    assign_categories,
+    build_floorplan,
+)
+from mission.backends.sim.world import CELL_M
+
+BUILDINGS = (
+    "Freiburg52_scan",
+    "Freiburg79_scan",
+    "lab_a_scan",
+    "lab_b_scan",
+    "lab_c_scan",
+    "lab_d_scan",
+    "office_a",
+    "office_b",
+    "office_c",
+    "office_d",
+)
+
+
+def _truth_regions(gt_file: Path) -> set[frozenset[int]]:
+    """White 8-connected regions of a ground truth of at least MIN_ROOM_AREA_M2, as sets of
+    flat cell indices of the world grid (rows flipped: world row 0 is the image's last)."""
+    grey = cv2.imread(str(gt_file), cv2.IMREAD_GRAYSCALE)[::-1]
+    labels, n = ndimage.label(grey >= 250, structure=np.ones((3, 3), bool))
+    flat = labels.ravel()
+    order = np.argsort(flat, kind="stable")
+    bounds = np.searchsorted(flat[order], np.arange(n + 2))
+    regions = set()
+    for k in range(1, n + 1):
+        cells = order[bounds[k] : bounds[k + 1]]
+        if cells.size * CELL_M**2 >= MIN_ROOM_AREA_M2:
+            regions.add(frozenset(cells.tolist()))
+    return regions
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", BUILDINGS)
+def test_rooms_equal_the_ground_truth_regions(shared_data: Path, name: str) -> None:
+    plan = shared_data / "floorplans" / f"{name}.png"
+    world = build_floorplan(plan, seed=1)
+    flat = world.room_labels.ravel()
+    rooms = {frozenset(np.flatnonzero(flat == r.id).tolist()) for r in world.rooms}
+    assert rooms == _truth_regions(plan.with_name(f"{name}_gt_segmentation.png"))
+    # doors join two distinct rooms, and furniture never cuts a room off its doors
+    assert world.doors and all(a != b for a, b in (d.rooms for d in world.doors))
+    world.check_position(world.start.x_m, world.start.y_m)
+    assert {r.category for r in world.rooms} >= {"great_hall", "water_room", "office"}
+
+
+def test_one_building_with_its_door_lines(shared_data: Path) -> None:
+    world = build_floorplan(shared_data / "floorplans" / "Freiburg52_scan.png", seed=0)
+    assert len(world.rooms) == 10 and len(world.doors) >= 9
+    # the door lines became openings: floor that belongs to no room, inside doorway zones
+    assert world.opening_mask.any()
+    assert (world.doorway_mask[world.opening_mask]).all()
+    reach = world.reachable_free
+    for room in world.rooms:
+        assert (reach & (world.room_labels == room.id)).any(), room
+
+
+def test_categories_follow_shape_and_size() -> None:
+    shapes = [
+        RoomShape(1, 40.0, 2.0, 10.0),  # long and narrow
+        RoomShape(2, 120.0, 9.0, 1.5),  # the largest open room
+        RoomShape(3, 8.0, 2.4, 1.4),
+        RoomShape(4, 9.0, 2.6, 1.3),
+        RoomShape(5, 35.0, 5.0, 1.4),
+        RoomShape(6, 30.0, 4.8, 1.3),
+        RoomShape(7, 12.0, 3.0, 1.3),
+    ]
+    cats = assign_categories(shapes, np.random.default_rng(0))
+    assert cats[1] == "corridor" and cats[2] == "great_hall"
+    assert "water_room" in {cats[3], cats[4], cats[7]}
+    assert {cats[5], cats[6]} & {"laboratory", "seminar_room"}
+
+
+def test_bad_input_names_the_file(tmp_path: Path, shared_data: Path) -> None:
+    with pytest.raises(WorldSpecError, match="nope.png"):
+        build_floorplan(tmp_path / "nope.png")
+    corrupt = tmp_path / "corrupt.png"
+    corrupt.write_bytes(b"not a png at all")
+    cv2.imwrite(str(tmp_path / "corrupt_gt_segmentation.png"), np.full((4, 4), 255, np.uint8))
+    with pytest.raises(WorldSpecError, match="corrupt.png"):
+        build_floorplan(corrupt)
+    plan = tmp_path / "plan.png"
+    cv2.imwrite(str(plan), np.full((20, 30), 255, np.uint8))
+    with pytest.raises(WorldSpecError, match="plan_gt_segmentation.png"):
+        build_floorplan(plan)  # no ground truth beside it
+    cv2.imwrite(str(tmp_path / "plan_gt_segmentation.png"), np.full((21, 30), 255, np.uint8))
+    with pytest.raises(WorldSpecError, match="30x21"):
+        build_floorplan(plan)
