@@ -113,14 +113,14 @@ def bench_frontiers(sizes: list[int]) -> list[str]:
     ]
     for n in sizes:
         free, unknown = _explored_world(n, seed=n)
-        t_ours, (labels, sizes_, _) = _best_time(
+        t_ours, clusters = _best_time(
             lambda f=free, u=unknown: frontier_clusters(f, u, RES, 0.0), 5
         )
         start = (n // 2, n // 2)
         t_bfs, _ = _best_time(lambda f=free, u=unknown, s=start: bfs_frontiers(f, u, s), 1)
         rows.append(
             f"| {n}x{n} | {t_ours * 1e3:.1f} | {t_bfs * 1e3:.0f} | {t_bfs / t_ours:.0f}x | "
-            f"{len(sizes_)} |"
+            f"{len(clusters)} |"
         )
     return rows
 

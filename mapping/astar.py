@@ -245,12 +245,31 @@ def _trace(parent: np.ndarray, start: int, goal: int) -> np.ndarray:  # pragma: 
 
 @numba.njit(cache=False)
 def _line_clear(ok: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:  # pragma: no cover
-    # sample at a quarter cell so the segment never skips a corner it passes through
-    n = int(max(abs(r1 - r0), abs(c1 - c0)) * 4) + 1
-    for i in range(n + 1):
-        t = i / n
-        r = int(math.floor(r0 + 0.5 + (r1 - r0) * t))
-        c = int(math.floor(c0 + 0.5 + (c1 - c0) * t))
+    """Whether the segment between two cell centres crosses only `ok` cells: an exact grid
+    traversal (every cell the segment touches); through a corner both side cells count."""
+    nr, nc = abs(r1 - r0), abs(c1 - c0)
+    sr = 1 if r1 > r0 else -1
+    sc = 1 if c1 > c0 else -1
+    r, c = r0, c0
+    if not ok[r, c]:
+        return False
+    ir = ic = 0
+    while ir < nr or ic < nc:
+        # Which boundary comes first along the segment: row at (ir+½)/nr, column at (ic+½)/nc.
+        decision = (1 + 2 * ir) * nc - (1 + 2 * ic) * nr
+        if decision == 0:
+            if not ok[r + sr, c] or not ok[r, c + sc]:
+                return False
+            r += sr
+            c += sc
+            ir += 1
+            ic += 1
+        elif decision < 0:
+            r += sr
+            ir += 1
+        else:
+            c += sc
+            ic += 1
         if not ok[r, c]:
             return False
     return True

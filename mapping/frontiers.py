@@ -13,6 +13,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from mapping.costmap import CostMap
 from mapping.errors import MappingError, NoFrontierError
@@ -92,30 +94,72 @@ def frontier_mask(free: np.ndarray, unknown: np.ndarray) -> np.ndarray:
     return free & touch
 
 
+@dataclass(frozen=True, eq=False)
+class FrontierClusters:
+    """Frontier cells grouped into 8-connected clusters.
+
+    cells: (K, 2) int64 (row, col) of the frontier cells of kept clusters, grouped by
+    cluster. cluster: (K,) int64, the cluster index 0..N-1 of each cell. sizes: (N,) int64
+    cell counts. centroids: (N, 2) float64 (row, col) in cell units, the mean of the cells.
+    """
+
+    cells: np.ndarray
+    cluster: np.ndarray
+    sizes: np.ndarray
+    centroids: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.sizes.size)
+
+    def cells_of(self, index: int) -> np.ndarray:
+        """(k, 2) cells of cluster `index`."""
+        start = int(self.sizes[:index].sum())
+        return self.cells[start : start + int(self.sizes[index])]
+
+
+# The 4 of the 8 neighbour offsets that come later in row-major order: each edge once.
+_FORWARD = ((0, 1), (1, -1), (1, 0), (1, 1))
+
+
 def frontier_clusters(
     free: np.ndarray, unknown: np.ndarray, resolution_m: float, min_size_m: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Frontier clusters without recursion (scipy.ndimage.label, 8-connected).
-
-    Returns (labels (H, W) int32 with 0 off frontiers and clusters 1..N kept, sizes (N,) int64
-    cell counts, centroids (N, 2) float64 (row, col) in cell units, the mean of the cells).
-    Clusters smaller than min_size_m (cells × resolution) are removed from `labels`.
+) -> FrontierClusters:
+    """Frontier clusters without recursion: connected components (8-connected) of the
+    sparse graph of frontier cells, so the cost follows the number of frontier cells, not
+    the grid's size. Clusters smaller than min_size_m (cells × resolution) are dropped.
     """
     mask = frontier_mask(free, unknown)
-    labels, n = ndimage.label(mask, structure=_EIGHT)
-    if n == 0:
-        return labels.astype(np.int32), np.zeros(0, np.int64), np.zeros((0, 2))
-    rr, cc = np.nonzero(labels)  # only the frontier cells: few compared with the grid
-    ids = labels[rr, cc]
-    sizes = np.bincount(ids, minlength=n + 1)
-    sum_r = np.bincount(ids, weights=rr, minlength=n + 1)
-    sum_c = np.bincount(ids, weights=cc, minlength=n + 1)
+    w = mask.shape[1]
+    flat = np.flatnonzero(mask)
+    rr, cc = np.divmod(flat, w)
+    if flat.size == 0:
+        empty = np.zeros(0, np.int64)
+        return FrontierClusters(np.zeros((0, 2), np.int64), empty, empty, np.zeros((0, 2)))
+    src, dst = [], []
+    for dr, dc in _FORWARD:
+        nr, nc = rr + dr, cc + dc
+        target = nr * w + nc
+        pos = np.minimum(np.searchsorted(flat, target), flat.size - 1)
+        hit = (nr < mask.shape[0]) & (nc >= 0) & (nc < w) & (flat[pos] == target)
+        src.append(np.flatnonzero(hit))
+        dst.append(pos[hit])
+    edges = np.concatenate(src), np.concatenate(dst)
+    graph = coo_matrix((np.ones(edges[0].size, bool), edges), shape=(flat.size, flat.size))
+    n, ids = connected_components(graph, directed=False)
+    sizes = np.bincount(ids, minlength=n)
     keep = sizes * resolution_m >= min_size_m - 1e-9
-    keep[0] = False
-    lut = np.zeros(n + 1, dtype=np.int32)
-    lut[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
-    cent = np.stack([sum_r[keep] / sizes[keep], sum_c[keep] / sizes[keep]], axis=1)
-    return lut[labels], sizes[keep].astype(np.int64), cent
+    new_id = np.cumsum(keep) - 1  # index among kept clusters
+    kept = keep[ids]
+    order = np.argsort(new_id[ids[kept]], kind="stable")
+    cells = np.stack([rr[kept], cc[kept]], axis=1)[order].astype(np.int64)
+    cluster = new_id[ids[kept]][order].astype(np.int64)
+    k_sizes = sizes[keep].astype(np.int64)
+    sum_r = np.bincount(cluster, weights=cells[:, 0], minlength=k_sizes.size)
+    sum_c = np.bincount(cluster, weights=cells[:, 1], minlength=k_sizes.size)
+    cent = (
+        np.stack([sum_r / k_sizes, sum_c / k_sizes], axis=1) if k_sizes.size else np.zeros((0, 2))
+    )
+    return FrontierClusters(cells, cluster, k_sizes, cent)
 
 
 def find_frontiers(
@@ -136,28 +180,26 @@ def find_frontiers(
     reachable = np.asarray(reachable, dtype=bool)
     if reachable.shape != geo.shape:
         raise MappingError(f"reachable mask has shape {reachable.shape}, grid is {geo.shape}")
-    labels, sizes, cents = frontier_clusters(free, unknown, geo.resolution_m, p.min_size_m)
+    clusters = frontier_clusters(free, unknown, geo.resolution_m, p.min_size_m)
     ok = reachable & costmap.traversable
     r_cells = int(math.ceil(p.goal_radius_m / geo.resolution_m))
     out: list[Frontier] = []
-    for i, sl in enumerate(ndimage.find_objects(labels), start=1):
-        if sl is None:
-            continue
-        r0 = max(0, sl[0].start - r_cells)
-        c0 = max(0, sl[1].start - r_cells)
-        r1 = min(geo.height, sl[0].stop + r_cells)
-        c1 = min(geo.width, sl[1].stop + r_cells)
-        cluster = labels[r0:r1, c0:c1] == i
+    for i in range(len(clusters)):
+        cells = clusters.cells_of(i)
+        r0 = max(0, int(cells[:, 0].min()) - r_cells)
+        c0 = max(0, int(cells[:, 1].min()) - r_cells)
+        r1 = min(geo.height, int(cells[:, 0].max()) + 1 + r_cells)
+        c1 = min(geo.width, int(cells[:, 1].max()) + 1 + r_cells)
+        cluster = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+        cluster[cells[:, 0] - r0, cells[:, 1] - c0] = True
         near = ndimage.distance_transform_edt(~cluster) <= r_cells
         cand = near & ok[r0:r1, c0:c1]
         if not cand.any():
             continue
         cr, cc = np.nonzero(cand)
-        cen = cents[i - 1]
+        cen = clusters.centroids[i]
         k = int(np.argmin((cr + r0 - cen[0]) ** 2 + (cc + c0 - cen[1]) ** 2))
         goal = (int(cr[k] + r0), int(cc[k] + c0))
-        cr_all, cc_all = np.nonzero(cluster)
-        cells = np.stack([cr_all + r0, cc_all + c0], axis=1).astype(np.int64)
         cx, cy = (float(v) for v in _cell_units_to_world(geo, cen[0], cen[1]))
         gx, gy = (float(v) for v in geo.cell_to_world(goal[0], goal[1]))
         out.append(
@@ -166,7 +208,7 @@ def find_frontiers(
                 centroid_xy_m=(cx, cy),
                 goal_cell=goal,
                 goal_xy_m=(gx, gy),
-                size_m=float(sizes[i - 1] * geo.resolution_m),
+                size_m=float(clusters.sizes[i] * geo.resolution_m),
             )
         )
     return out

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 from mapping.astar import cost_to_go
 from mapping.costmap import build_costmap
@@ -45,12 +46,30 @@ def test_frontier_cells_and_clusters() -> None:
     free, occ, unk, geo = _corridor_world()
     mask = frontier_mask(free, unk)
     assert set(np.unique(np.nonzero(mask)[1])) == {40, 119}
-    labels, sizes, cents = frontier_clusters(free, unk, RES, 0.75)
-    assert labels.max() == 2 and sorted(sizes) == [38, 38]
-    assert sorted(np.round(cents[:, 1]).tolist()) == [40.0, 119.0]
-    assert np.allclose(cents[:, 0], 29.5)
+    clusters = frontier_clusters(free, unk, RES, 0.75)
+    assert len(clusters) == 2 and sorted(clusters.sizes) == [38, 38]
+    assert sorted(np.round(clusters.centroids[:, 1]).tolist()) == [40.0, 119.0]
+    assert np.allclose(clusters.centroids[:, 0], 29.5)
+    for i in range(2):  # each cluster's cells form one column of the frontier
+        assert len(set(clusters.cells_of(i)[:, 1].tolist())) == 1
+    assert mask[clusters.cells[:, 0], clusters.cells[:, 1]].all()
     # the minimum size in metres removes short clusters
-    assert frontier_clusters(free, unk, RES, 38 * RES + 0.01)[0].max() == 0
+    assert len(frontier_clusters(free, unk, RES, 38 * RES + 0.01)) == 0
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_clusters_equal_the_8_connected_components_of_the_frontier_cells(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    unk = rng.random((40, 50)) < 0.4
+    free = ~unk & (rng.random((40, 50)) < 0.8)
+    clusters = frontier_clusters(free, unk, RES, 0.0)
+    labels, n = ndimage.label(frontier_mask(free, unk), structure=np.ones((3, 3), bool))
+    assert len(clusters) == n
+    assert sorted(clusters.sizes.tolist()) == sorted(np.bincount(labels.ravel())[1:].tolist())
+    for i in range(len(clusters)):
+        cells = clusters.cells_of(i)
+        assert len(set(labels[cells[:, 0], cells[:, 1]].tolist())) == 1
 
 
 def test_goal_is_reachable_and_outside_inflation() -> None:
