@@ -13,10 +13,37 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     show.add_argument("--world", default="default", help="default | office:SEED | floorplan:PATH")
     show.add_argument("--out", required=True, help="output folder")
     show.set_defaults(func=_show)
+    cap = sim_sub.add_parser("capture", help="write the 8 views of a panorama at one place")
+    cap.add_argument("--world", default="default", help="default | office:SEED | floorplan:PATH")
+    cap.add_argument("--x", type=float, help="position x [m] (default: the start pose)")
+    cap.add_argument("--y", type=float, help="position y [m] (default: the start pose)")
+    cap.add_argument("--yaw", type=float, help="yaw of the first view [rad] (default: start's)")
+    cap.add_argument("--width", type=int, default=320, help="image width [px] (default 320)")
+    cap.add_argument("--height", type=int, default=240, help="image height [px] (default 240)")
+    cap.add_argument("--out", required=True, help="output folder")
+    cap.set_defaults(func=_capture)
 
 
 def _show(args: argparse.Namespace) -> int:
     from mission.backends.sim.show import show_world
 
     show_world(args.world, args.out)
+    return 0
+
+
+def _capture(args: argparse.Namespace) -> int:
+    from mission.backends.sim.render_gl import choose_gl_backend
+
+    choose_gl_backend()  # fail on an unusable MUJOCO_GL before building the world
+    from mission.backends.sim.capture import capture_views
+    from mission.backends.sim.errors import PositionError
+    from mission.backends.sim.worldspec import load_world
+
+    if (args.x is None) != (args.y is None):
+        raise PositionError("give both --x and --y, or neither for the start pose")
+    world = load_world(args.world)
+    x = world.start.x_m if args.x is None else args.x
+    y = world.start.y_m if args.y is None else args.y
+    yaw = world.start.yaw_rad if args.yaw is None else args.yaw
+    capture_views(world, x, y, yaw, args.out, width=args.width, height=args.height)
     return 0

@@ -1,0 +1,121 @@
+"""The 3D scene: wall boxes cover exactly the wall cells, textures, materials, determinism."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from worlds3d import box_world, two_room_world
+
+from mission.backends.sim.camera import load_model
+from mission.backends.sim.errors import WorldSpecError
+from mission.backends.sim.render_gl import import_mujoco
+from mission.backends.sim.scene import (
+    CAMERA_NAME,
+    TEXTURE_PX,
+    build_scene,
+    cube_faces,
+    fovy_deg,
+    merge_rectangles,
+    texture_image,
+)
+from mission.backends.sim.world import Primitive
+
+
+def _paint(shape: tuple[int, int], rects: list[tuple[int, int, int, int]]) -> np.ndarray:
+    count = np.zeros(shape, dtype=np.int32)
+    for r0, c0, r1, c1 in rects:
+        count[r0:r1, c0:c1] += 1
+    return count
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(1, 12), st.integers(1, 12))))
+def test_merged_rectangles_cover_the_mask_exactly_once(mask: np.ndarray) -> None:
+    rects = merge_rectangles(mask)
+    count = _paint(mask.shape, rects)
+    assert np.array_equal(count, mask.astype(np.int32))
+    assert all(r1 > r0 and c1 > c0 for r0, c0, r1, c1 in rects)
+
+
+def test_walls_of_a_box_room_become_four_boxes() -> None:
+    world = box_world()
+    scene = build_scene(world)
+    assert scene.n_wall_boxes == 4
+    wall_geoms = re.findall(r'<geom type="box"[^>]*material="wall"', scene.xml)
+    assert len(wall_geoms) == 4
+
+
+def test_door_opening_is_left_open() -> None:
+    world = two_room_world()
+    door = world.doors[0]
+    rects = merge_rectangles(world.walls)
+    row, col = world.geometry.world_to_cell(door.x_m, door.y_m)
+    assert _paint(world.geometry.shape, rects)[row, col] == 0
+    # The separating wall is split into a piece below and a piece above the door.
+    assert build_scene(world).n_wall_boxes == 6
+
+
+def test_scene_compiles_with_camera_ceilings_and_furniture() -> None:
+    world = two_room_world()
+    scene = build_scene(world)
+    model = load_model(scene)
+    mujoco = import_mujoco()
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME) >= 0
+    assert model.vis.global_.offwidth >= 640 and model.vis.global_.offheight >= 480
+    # The laboratory's ceiling (3.5 m) is higher than the office's (2.8 m).
+    ceilings = re.findall(r'pos="[^"]* [^"]* ([0-9.]+)" size="[^"]*" material="ceiling"', scene.xml)
+    assert {round(float(z), 3) for z in ceilings} == {2.825, 3.525}
+    assert len(re.findall(r'material="m_', scene.xml)) == len(world.furniture)
+    assert 'castshadow="true"' not in scene.xml
+
+
+def test_the_same_seed_gives_the_same_scene_and_another_seed_other_textures() -> None:
+    a, b = build_scene(two_room_world(seed=4)), build_scene(two_room_world(seed=4))
+    assert a.xml == b.xml and a.assets == b.assets
+    c = build_scene(two_room_world(seed=5))
+    assert c.assets["tex_m_books.png"] != a.assets["tex_m_books.png"]
+
+
+def test_unknown_furniture_material_is_named() -> None:
+    bad = Primitive("box", (1.0, 1.0, 0.5), (0.2, 0.2, 0.5), 0.0, "unobtainium", "crate")
+    with pytest.raises(WorldSpecError, match="unobtainium"):
+        build_scene(box_world(furniture=(bad,)))
+
+
+@pytest.mark.parametrize(
+    "kind", [None, "noise", "grain", "planks", "checker", "stripes", "books", "screen", "tiles"]
+)
+def test_every_texture_kind_is_an_image_around_its_colour(kind: str | None) -> None:
+    img = texture_image(kind, (0.5, 0.4, 0.3), np.random.default_rng(1))
+    assert img.shape == (TEXTURE_PX, TEXTURE_PX, 3) and img.dtype == np.uint8
+    if kind in (None, "noise", "grain", "planks", "checker", "tiles"):
+        mean = img.reshape(-1, 3).mean(axis=0) / 255.0
+        assert np.allclose(mean, (0.5, 0.4, 0.3), atol=0.12)
+
+
+def test_unknown_texture_kind_is_named() -> None:
+    with pytest.raises(WorldSpecError, match="plaid"):
+        texture_image("plaid", (0.5, 0.5, 0.5), np.random.default_rng(0))
+
+
+def test_cube_faces_hold_six_copies_of_the_image() -> None:
+    img = texture_image("books", (0.5, 0.3, 0.2), np.random.default_rng(0))
+    grid = cube_faces(img)
+    n = TEXTURE_PX
+    assert grid.shape == (3 * n, 4 * n, 3)
+    front = grid[n : 2 * n, n : 2 * n]  # "F" (+z) keeps the image as it is
+    assert np.array_equal(front, img)
+    right = grid[n : 2 * n, 2 * n : 3 * n]  # "R" (+x) is pre-rotated
+    assert np.array_equal(np.rot90(right, -1), img)
+
+
+def test_fovy_gives_58_degrees_horizontally() -> None:
+    fovy = fovy_deg(320, 240)
+    hfov = np.degrees(2 * np.arctan(np.tan(np.radians(fovy) / 2) * 320 / 240))
+    assert hfov == pytest.approx(58.0)
+    assert fovy == pytest.approx(45.0, abs=0.3)
