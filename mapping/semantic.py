@@ -170,3 +170,47 @@ def _rooms(rooms: np.ndarray, geometry: GridGeometry) -> np.ndarray:
     if not np.issubdtype(arr.dtype, np.integer):
         raise MappingError(f"room image must be integer, got dtype {arr.dtype}")
     return arr
+
+
+def room_label(belief: RoomBelief) -> str:
+    """A room's category: the most probable one that a room can be (never `doorway`, which is
+    the zone around a door, painted by `doorway_zones`)."""
+    dist = belief.distribution.copy()
+    dist[CATEGORIES.index("doorway")] = -1.0
+    return CATEGORIES[int(np.argmax(dist))]
+
+
+def doorway_zones(rooms: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
+    """(H, W) bool: room cells within `radius_m` [m] of a boundary between two rooms, the
+    doors of a segmented map (the ground truth's doorway: about 1 m either side of a door)."""
+    rooms = np.asarray(rooms)
+    inside = rooms > 0
+    boundary = np.zeros(rooms.shape, dtype=bool)
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = rooms[max(dr, 0) :, max(dc, 0) : rooms.shape[1] + min(dc, 0)]
+        b = rooms[: rooms.shape[0] - dr, max(-dc, 0) : rooms.shape[1] - max(dc, 0)]
+        meet = (a > 0) & (b > 0) & (a != b)
+        boundary[max(dr, 0) :, max(dc, 0) : rooms.shape[1] + min(dc, 0)] |= meet
+        boundary[: rooms.shape[0] - dr, max(-dc, 0) : rooms.shape[1] - max(dc, 0)] |= meet
+    if not boundary.any():
+        return boundary
+    from scipy import ndimage
+
+    dist_m = ndimage.distance_transform_edt(~boundary) * resolution_m
+    return inside & (dist_m <= radius_m)
+
+
+def paint_categories(
+    rooms: np.ndarray, beliefs: dict[int, RoomBelief], doorways: np.ndarray
+) -> np.ndarray:
+    """(H, W) int16 category index per cell: each observed room's `room_label`, `doorway`
+    where `doorways` is set; −1 in unobserved rooms and outside rooms."""
+    rooms = np.asarray(rooms)
+    lut = np.full(int(rooms.max(initial=0)) + 1, -1, dtype=np.int16)
+    for rid, b in beliefs.items():
+        if 0 < rid < lut.size:
+            lut[rid] = CATEGORIES.index(room_label(b))
+    out = lut[np.clip(rooms, 0, None)]
+    out[rooms <= 0] = -1
+    out[doorways & (rooms > 0)] = CATEGORIES.index("doorway")
+    return out

@@ -75,3 +75,33 @@ def test_bad_observations() -> None:
     far[:, :2] = 1
     with pytest.raises(MappingError, match="farther"):
         room_of_point(far, GEO, 3.5, 1.0)
+
+
+def test_doorway_zones_surround_the_boundary_between_two_rooms() -> None:
+    from mapping.semantic import doorway_zones
+
+    rooms = np.zeros((10, 30), int)
+    rooms[2:8, 1:14] = 1
+    rooms[2:8, 14:29] = 2
+    zones = doorway_zones(rooms, radius_m=0.2, resolution_m=0.05)
+    assert np.nonzero(zones.any(axis=0))[0].tolist() == list(range(9, 19))
+    assert not zones[rooms == 0].any()
+    assert not doorway_zones(np.where(rooms == 2, 0, rooms), 0.2, 0.05).any()
+
+
+def test_painted_rooms_are_never_doorway_but_doorway_zones_are() -> None:
+    from mapping.semantic import RoomBelief, paint_categories
+
+    rooms = np.zeros((4, 6), int)
+    rooms[:, :3] = 1
+    rooms[:, 3:] = 2
+    dist = np.full(8, 0.01)
+    dist[CATEGORIES.index("doorway")] = 0.6
+    dist[CATEGORIES.index("office")] = 0.33
+    beliefs = {1: RoomBelief(room_id=1, distribution=dist / dist.sum(), observations=())}
+    doorways = np.zeros((4, 6), bool)
+    doorways[:, 2:4] = True
+    painted = paint_categories(rooms, beliefs, doorways)
+    assert (painted[:, :2] == CATEGORIES.index("office")).all()
+    assert (painted[:, 2:4] == CATEGORIES.index("doorway")).all()
+    assert (painted[:, 4:] == -1).all()  # room 2 was never observed
