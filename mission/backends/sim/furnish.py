@@ -119,8 +119,15 @@ def _cabinet(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
     return parts, d, w
 
 
-def _bookshelf(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
-    w, d, h = _u(rng, 0.8, 1.6), _u(rng, 0.3, 0.4), _u(rng, 1.6, 2.2)
+def _bookshelf(
+    rng: np.random.Generator,
+    height_m: float | None = None,
+    fill: tuple[float, float] = (0.6, 0.95),
+) -> tuple[list[_Local], float, float]:
+    """A bookshelf `height_m` tall (random 1.6–2.2 m when None), each shelf filled with books
+    over a share `fill` (lo, hi) of its width."""
+    w, d = _u(rng, 0.8, 1.6), _u(rng, 0.3, 0.4)
+    h = _u(rng, 1.6, 2.2) if height_m is None else height_m
     wood = _pick(rng, ("wood_light", "wood_dark"))
     parts = [
         _box(-d / 2 + 0.01, 0.0, 0.0, 0.02, w, h, wood),
@@ -133,10 +140,15 @@ def _bookshelf(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
     for k in range(shelves):
         z = 0.08 + k * pitch
         parts.append(_box(0.0, 0.0, z + pitch - 0.02, d, w - 0.06, 0.02, wood))
-        fill = float(rng.uniform(0.6, 0.95))
-        bw = (w - 0.06) * fill
+        share = float(rng.uniform(*fill))
+        bw = (w - 0.06) * share
         parts.append(_box(-0.02, -(w - 0.06 - bw) / 2, z, d - 0.08, bw, pitch * 0.75, "books"))
     return parts, d, w
+
+
+def _shelf_unit(rng: np.random.Generator, h: float) -> tuple[list[_Local], float, float]:
+    """A low office shelf of `h` [m] with binders and a few books."""
+    return _bookshelf(rng, height_m=h, fill=(0.4, 0.8))
 
 
 def _lab_bench(rng: np.random.Generator, w: float) -> tuple[list[_Local], float, float]:
@@ -393,6 +405,240 @@ def _closed_door(width: float) -> tuple[list[_Local], float, float]:
     )
 
 
+def _office_chair(rng: np.random.Generator, fabric: str) -> tuple[list[_Local], float, float]:
+    """A swivel office chair: five-star base, gas lift, seat, tall back and armrests."""
+    parts, d, w = _chair(rng, fabric)
+    parts[0] = _cyl(0.0, 0.0, 0.0, 0.05, 0.08, "metal_dark")
+    for a in (0.0, math.pi / 2):  # the star base's legs, seen from the side
+        parts.append(_box(0.0, 0.0, 0.03, 0.56, 0.04, 0.03, "metal_dark", a))
+    for side in (-1.0, 1.0):  # armrests
+        parts.append(_box(0.0, side * (w / 2 - 0.02), 0.6, 0.28, 0.05, 0.1, "plastic_black"))
+    return parts, d, w
+
+
+def _wood_chair(rng: np.random.Generator, wood: str) -> tuple[list[_Local], float, float]:
+    """A four-legged wooden chair (study and kitchen tables)."""
+    s = 0.44
+    parts = [_box(0.0, 0.0, 0.43, s, s, 0.04, wood)]
+    for sx in (-1.0, 1.0):
+        for sy in (-1.0, 1.0):
+            parts.append(
+                _box(sx * (s / 2 - 0.03), sy * (s / 2 - 0.03), 0.0, 0.04, 0.04, 0.43, wood)
+            )
+    parts.append(_box(-s / 2 + 0.02, 0.0, 0.47, 0.03, s, 0.42, wood))
+    return parts, s, s
+
+
+def _stool(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
+    """A laboratory stool: round seat at bench height on a post with a foot ring."""
+    seat = _pick(rng, ("plastic_black", "fabric_grey", "metal_dark"))
+    return (
+        [
+            _cyl(0.0, 0.0, 0.0, 0.2, 0.04, "metal_dark"),
+            _cyl(0.0, 0.0, 0.04, 0.025, 0.6, "metal"),
+            _cyl(0.0, 0.0, 0.3, 0.16, 0.02, "metal"),
+            _cyl(0.0, 0.0, 0.64, 0.17, 0.06, seat),
+        ],
+        0.4,
+        0.4,
+    )
+
+
+def _lamp(x: float, y: float, z0: float, kind: str) -> list[_Local]:
+    """A desk lamp (arm and head) or a reading lamp (stem and shade) standing at z0 [m]."""
+    if kind == "desk":
+        return [
+            _cyl(x, y, z0, 0.07, 0.02, "metal_dark"),
+            _box(x, y, z0 + 0.02, 0.02, 0.02, 0.35, "metal_dark"),
+            _box(x + 0.1, y, z0 + 0.35, 0.22, 0.02, 0.02, "metal_dark"),
+            _box(x + 0.2, y, z0 + 0.27, 0.1, 0.08, 0.08, "lamp"),
+        ]
+    return [
+        _box(x, y, z0, 0.16, 0.1, 0.03, "wood_dark"),
+        _box(x, y, z0 + 0.03, 0.02, 0.02, 0.3, "metal"),
+        _box(x + 0.04, y, z0 + 0.3, 0.12, 0.32, 0.08, "fabric_green"),
+        _box(x + 0.04, y, z0 + 0.29, 0.1, 0.28, 0.01, "lamp"),
+    ]
+
+
+def _carrel(rng: np.random.Generator, wood: str) -> tuple[list[_Local], float, float]:
+    """A study carrel: a desk with side and front screens, a shelf and a reading lamp."""
+    w, d, h = 0.95, 0.7, 0.74
+    parts = [
+        _box(0.0, 0.0, h - 0.03, d, w, 0.03, wood),
+        _box(0.0, w / 2 - 0.015, 0.0, d, 0.03, 1.35, wood),
+        _box(0.0, -w / 2 + 0.015, 0.0, d, 0.03, 1.35, wood),
+        _box(-d / 2 + 0.015, 0.0, 0.3, 0.03, w, 1.05, "fabric_grey"),
+        _box(-d / 2 + 0.12, 0.0, 1.12, 0.22, w - 0.06, 0.02, wood),
+        _box(-d / 2 + 0.1, -0.1, 1.14, 0.16, 0.45, 0.2, "books"),
+    ]
+    parts += _lamp(-d / 2 + 0.12, w / 2 - 0.15, h, "reading")
+    return parts, d, w
+
+
+def _filing_cabinet(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
+    """A filing cabinet of three or four drawers with handles and label holders."""
+    drawers = int(rng.integers(3, 5))
+    h, w, d = 0.34 * drawers, 0.47, 0.62
+    mat = _pick(rng, ("metal", "metal_dark", "plastic_white"))
+    parts = [_box(0.0, 0.0, 0.0, d, w, h, mat)]
+    for k in range(drawers):
+        z = 0.34 * k
+        parts.append(_box(d / 2 + 0.01, 0.0, z + 0.2, 0.02, 0.14, 0.025, "metal_dark"))
+    return parts, d, w
+
+
+def _stall_block(
+    rng: np.random.Generator, length: float, laminate: str
+) -> tuple[list[_Local], float, float]:
+    """A row of toilet stalls against a wall: partitions and fronts raised off the floor,
+    each front with a door (handle, engaged/vacant mark), a top rail, and a WC in each.
+    A low tiled plinth covers the block's floor so the closed stalls are not open floor."""
+    depth = 1.5
+    n = max(1, min(4, int((length - 0.05) / 0.9)))
+    pitch = 0.9
+    w = n * pitch
+    x_front = depth / 2 - 0.02
+    parts = [_box(0.0, 0.0, 0.0, depth, w, 0.02, "tiles")]
+    for k in range(n + 1):  # partitions
+        y = -w / 2 + k * pitch
+        parts.append(_box(-0.02, y, 0.15, depth - 0.06, 0.03, 1.8, laminate))
+    for k in range(n):
+        yc = -w / 2 + (k + 0.5) * pitch
+        door = laminate if rng.random() < 0.5 else _pick(rng, ("laminate_grey", "plastic_white"))
+        parts += [
+            _box(x_front, yc - 0.37, 0.0, 0.04, 0.16, 1.95, laminate),  # pilaster
+            _box(x_front, yc + 0.06, 0.15, 0.03, 0.62, 1.8, door),  # door leaf
+            _box(x_front + 0.03, yc - 0.18, 0.95, 0.03, 0.1, 0.04, "metal"),  # handle
+            _box(
+                x_front + 0.02,
+                yc - 0.18,
+                1.1,
+                0.01,
+                0.05,
+                0.03,
+                "red" if rng.random() < 0.3 else "plant",
+            ),  # engaged / vacant
+            _box(-0.1, yc, 0.0, 0.5, 0.36, 0.42, "ceramic"),  # WC
+            _box(-depth / 2 + 0.1, yc, 0.42, 0.18, 0.4, 0.35, "ceramic"),  # cistern
+        ]
+    parts.append(_box(x_front, w / 2 - 0.02, 0.0, 0.04, 0.04, 1.95, laminate))
+    parts.append(_box(x_front, 0.0, 1.95, 0.05, w, 0.04, "metal"))  # head rail
+    return parts, depth, w
+
+
+def _urinal(rng: np.random.Generator, screen: bool) -> tuple[list[_Local], float, float]:
+    """A wall-hung urinal with its flush pipe, and a privacy screen on one side."""
+    parts = [
+        _box(0.0, 0.0, 0.42, 0.3, 0.36, 0.62, "ceramic"),
+        _box(0.08, 0.0, 0.5, 0.12, 0.26, 0.4, "metal_dark"),  # the bowl's dark inside
+        _box(-0.13, 0.0, 1.04, 0.04, 0.04, 0.3, "steel"),
+        _box(-0.1, 0.0, 1.3, 0.1, 0.12, 0.1, "steel"),
+    ]
+    if screen:
+        parts.append(_box(0.05, 0.33, 0.45, 0.4, 0.02, 0.85, "laminate_grey"))
+    return parts, 0.3, 0.68 if screen else 0.4
+
+
+def _washbasin(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
+    """A wall-hung washbasin with tap, chrome trap, soap dispenser and a mirror above."""
+    w = 0.55
+    return (
+        [
+            _box(0.0, 0.0, 0.72, 0.45, w, 0.15, "ceramic"),
+            _box(0.03, 0.0, 0.84, 0.3, 0.4, 0.02, "metal_dark"),  # the bowl
+            _cyl(-0.16, 0.0, 0.87, 0.02, 0.18, "steel"),
+            _box(-0.1, 0.0, 1.02, 0.14, 0.03, 0.03, "steel"),
+            _cyl(-0.1, 0.0, 0.45, 0.025, 0.27, "steel"),  # trap
+            _box(-0.17, 0.0, 0.45, 0.12, 0.05, 0.05, "steel"),
+            _box(-0.21, 0.0, 1.05, 0.02, w + 0.05, 0.8, "mirror"),
+            _box(-0.18, w / 2 - 0.05, 1.1, 0.08, 0.1, 0.2, "plastic_white"),  # soap
+        ],
+        0.45,
+        w,
+    )
+
+
+def _hand_dryer(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
+    body = _pick(rng, ("steel", "plastic_white"))
+    return (
+        [
+            _box(0.0, 0.0, 1.0, 0.2, 0.28, 0.3, body),
+            _box(0.06, 0.0, 0.96, 0.08, 0.1, 0.04, "metal_dark"),
+            _box(0.101, 0.0, 1.2, 0.002, 0.12, 0.04, "plastic_black"),
+        ],
+        0.2,
+        0.28,
+    )
+
+
+def _towel_dispenser(rng: np.random.Generator) -> tuple[list[_Local], float, float]:
+    body = _pick(rng, ("steel", "plastic_white", "plastic_black"))
+    return (
+        [
+            _box(0.0, 0.0, 1.05, 0.13, 0.3, 0.42, body),
+            _box(0.07, 0.0, 1.05, 0.02, 0.22, 0.03, "plastic_white"),  # paper
+            _box(0.066, 0.0, 1.32, 0.002, 0.16, 0.08, "plastic_black"),
+        ],
+        0.13,
+        0.3,
+    )
+
+
+def _kitchen(rng: np.random.Generator, w: float) -> tuple[list[_Local], float, float]:
+    """A kitchenette run: base cabinets with doors and handles, worktop with a steel sink and
+    tap, tiled splash-back, upper cabinets, a microwave, a coffee machine and a kettle."""
+    d, h = 0.62, 0.9
+    body = _pick(rng, ("plastic_white", "laminate_grey", "laminate_beige", "wood_light"))
+    top = _pick(rng, ("wood_dark", "plastic_black", "steel", "laminate_grey"))
+    parts = [
+        _box(-0.03, 0.0, 0.1, d - 0.06, w, h - 0.14, body),
+        _box(-0.06, 0.0, 0.0, d - 0.12, w, 0.1, "plastic_black"),  # plinth
+        _box(0.0, 0.0, h - 0.04, d, w, 0.04, top),
+        _box(-d / 2 - 0.005, 0.0, h, 0.012, w, 0.55, "tiles"),  # splash-back
+        _box(-d / 2 + 0.175, 0.0, 1.45, 0.35, w, 0.7, body),  # upper cabinets
+    ]
+    doors = max(1, int(round(w / 0.6)))
+    dw = w / doors
+    for k in range(doors):
+        y = -w / 2 + (k + 0.5) * dw
+        parts.append(_box(d / 2 - 0.025, y, 0.14, 0.012, dw - 0.02, h - 0.22, body))
+        parts.append(_box(d / 2 - 0.01, y + dw / 2 - 0.08, 0.62, 0.02, 0.02, 0.14, "steel"))
+        parts.append(_box(d / 2 - 0.17, y, 1.47, 0.012, dw - 0.02, 0.66, body))
+        parts.append(_box(d / 2 - 0.16, y + dw / 2 - 0.08, 1.5, 0.02, 0.02, 0.12, "steel"))
+    sink_y = float(rng.uniform(-w / 2 + 0.4, w / 2 - 0.4)) if w > 1.0 else 0.0
+    parts += [
+        _box(0.02, sink_y, h - 0.035, 0.45, 0.5, 0.01, "steel"),
+        _box(0.03, sink_y, h - 0.03, 0.36, 0.38, 0.01, "metal_dark"),
+        _cyl(-d / 2 + 0.08, sink_y, h, 0.02, 0.3, "steel"),
+        _box(-d / 2 + 0.16, sink_y, h + 0.27, 0.18, 0.03, 0.03, "steel"),
+    ]
+    free = [y for y in (-w / 2 + 0.3, w / 2 - 0.3) if abs(y - sink_y) > 0.55]
+    if free:  # a microwave
+        y = free[0]
+        parts += [
+            _box(-0.05, y, h, 0.36, 0.5, 0.3, _pick(rng, ("steel", "plastic_white"))),
+            _box(0.131, y - 0.05, h + 0.05, 0.002, 0.32, 0.2, "screen"),
+            _box(0.131, y + 0.19, h + 0.05, 0.002, 0.08, 0.2, "plastic_black"),
+        ]
+    if len(free) > 1:  # a coffee machine and a kettle
+        y = free[1]
+        parts += [
+            _box(-0.1, y, h, 0.36, 0.28, 0.42, "plastic_black"),
+            _box(0.04, y, h + 0.1, 0.1, 0.14, 0.02, "steel"),
+            _cyl(0.06, y, h + 0.02, 0.04, 0.09, "plastic_white"),  # a cup
+            _cyl(-0.1, y - 0.3 if y > 0 else y + 0.3, h, 0.08, 0.22, "steel"),
+        ]
+    return parts, d, w
+
+
+def _decor_box(
+    x: float, z0: float, sy: float, sz: float, depth: float, material: str, y: float = 0.0
+) -> _Local:
+    """A flat thing on a wall: its back at local x = 0 (the wall), `depth` thick [m]."""
+    return _box(x + depth / 2, y, z0, depth, sy, sz, material)
+
+
 def _to_world(
     parts: Iterable[_Local], x: float, y: float, yaw: float, group: str
 ) -> list[Primitive]:
@@ -588,6 +834,64 @@ class _RoomPlacer:
         self.placed += prims
         return True
 
+    def try_place_flat(self, prims: list[Primitive]) -> bool:
+        """Add a flat piece on a wall (skirting, socket, tiles): its low parts may stand behind
+        other furniture and their footprint off the room's floor (in the wall) is ignored,
+        but they keep off door zones and the room stays navigable."""
+        low = [p for p in prims if p.bottom_m < ROBOT_HEIGHT_M]
+        if not low:
+            self.placed += prims
+            return True
+        foot = rasterise_primitives(low, self.geometry) & self.floor & ~self.blocked
+        if (foot & self.keep).any():
+            return False
+        rows, cols = np.nonzero(foot)
+        if rows.size:
+            m = int(math.ceil(CLEARANCE_M / self.res)) + 2
+            r0, r1 = max(rows.min() - m, 0), min(rows.max() + m + 1, foot.shape[0])
+            c0, c1 = max(cols.min() - m, 0), min(cols.max() + m + 1, foot.shape[1])
+            local = ndimage.distance_transform_edt(~foot[r0:r1, c0:c1]) * self.res
+            clear = self.clear.copy()
+            clear[r0:r1, c0:c1] = np.minimum(clear[r0:r1, c0:c1], local)
+            if not self.ok(clear):
+                return False
+            # not added to `blocked`: a piece standing in front of it may share those cells
+            self.clear = clear
+        self.placed += prims
+        return True
+
+    def is_free(self, prims: list[Primitive], margin_m: float) -> bool:
+        """Whether the boxes bounding `prims`, grown by `margin_m` [m] across the floor, touch
+        nothing placed so far."""
+        if not self.placed:
+            return True
+        have = np.array([_aabb(p) for p in self.placed])
+        for p in prims:
+            box = np.array(_aabb(p))
+            box[:2] -= margin_m
+            box[3:5] += margin_m
+            hit = (
+                (have[:, 0] < box[3])
+                & (have[:, 3] > box[0])
+                & (have[:, 1] < box[4])
+                & (have[:, 4] > box[1])
+                & (have[:, 2] < box[5])
+                & (have[:, 5] > box[2])
+            )
+            if hit.any():
+                return False
+        return True
+
+
+def _aabb(p: Primitive) -> tuple[float, float, float, float, float, float]:
+    """(xmin, ymin, zmin, xmax, ymax, zmax) [m] bounding a primitive."""
+    hx, hy, hz = p.half_size_m
+    if p.shape == "box":
+        c, s = abs(math.cos(p.yaw_rad)), abs(math.sin(p.yaw_rad))
+        hx, hy = c * hx + s * hy, s * hx + c * hy
+    x, y, z = p.center_m
+    return (x - hx, y - hy, z - hz, x + hx, y + hy, z + hz)
+
 
 @dataclass(frozen=True)
 class _Side:
@@ -653,6 +957,8 @@ class _Furnisher:
         doors: list[Door],
         ceiling_m: float,
         rng: np.random.Generator,
+        walls: np.ndarray | None = None,
+        exterior: Callable[[_Side], bool] | None = None,
     ) -> None:
         self.p = placer
         self.rect = rect
@@ -660,6 +966,9 @@ class _Furnisher:
         self.doors = doors
         self.ceiling_m = ceiling_m
         self.rng = rng
+        self.walls = walls  # (h, w) bool walls on the placer's crop
+        self.exterior: Callable[[_Side], bool] = exterior or (lambda side: False)
+        self.wall_offset_m = 0.0  # what wall-mounted pieces stand off the wall (tiles) [m]
 
     def _put(
         self,
@@ -718,6 +1027,205 @@ class _Furnisher:
                 placed += 1
         return placed
 
+    # -- shared wall detail --------------------------------------------------------------------
+    # Every category gets the same kinds of wall detail at the same rates, so none is told by
+    # it; it gives a feature matcher corners on every stretch of wall.
+
+    def _wall_runs(self, side: _Side, min_m: float = 0.3) -> list[tuple[float, float]]:
+        """Stretches (from, to) [m] along `side` with solid wall behind and no door near."""
+        step = 0.05
+        n = int(side.length_m / step)
+        if n < 2 or self.walls is None:
+            return []
+        along = (np.arange(n) + 0.5) * step
+        pts = np.array([side.point(a, -0.08) for a in along])
+        rc = self.p.geometry.world_to_cell(pts[:, 0], pts[:, 1])
+        inside = self.p.geometry.contains(rc[:, 0], rc[:, 1])
+        solid = np.zeros(n, dtype=bool)
+        solid[inside] = self.walls[rc[inside, 0], rc[inside, 1]]
+        for d in self.doors:
+            dist = np.hypot(pts[:, 0] - d.x_m, pts[:, 1] - d.y_m)
+            solid &= dist > d.width_m / 2 + 0.15
+        runs = []
+        k = 0
+        while k < n:
+            if not solid[k]:
+                k += 1
+                continue
+            j = k
+            while j < n and solid[j]:
+                j += 1
+            if (j - k) * step >= min_m:
+                runs.append((k * step + 0.02, j * step - 0.02))
+            k = j
+        return runs
+
+    def _mount(
+        self,
+        side: _Side,
+        along_m: float,
+        parts: list[_Local],
+        group: str,
+        margin_m: float = 0.15,
+    ) -> bool:
+        """Hang `parts` (backs at local x = 0) on `side` at `along_m` [m] if nothing is near."""
+        x, y = side.point(along_m, self.wall_offset_m)
+        prims = _to_world(parts, x, y, side.facing_rad, group)
+        if not self.p.is_free(prims, margin_m):
+            return False
+        if any(p.bottom_m < ROBOT_HEIGHT_M for p in prims):
+            return self.p.try_place_flat(prims)
+        self.p.placed += prims
+        return True
+
+    def wall_detail(self) -> None:
+        rng = self.rng
+        for side in self.sides:
+            exterior = self.exterior(side)
+            for a, b in self._wall_runs(side):
+                # skirting board along the whole stretch (hidden where furniture stands)
+                x, y = side.point((a + b) / 2, self.wall_offset_m)
+                skirting = [_decor_box(0.0, 0.0, b - a, 0.08, 0.015, "skirting")]
+                self.p.try_place_flat(_to_world(skirting, x, y, side.facing_rad, "skirting"))
+                pos = a + float(rng.uniform(0.2, 1.2))
+                while pos < b - 0.2:  # sockets low on the wall
+                    socket = [_decor_box(0.0, 0.25, 0.16, 0.08, 0.015, "socket")]
+                    self._mount(side, pos, socket, "socket", margin_m=0.02)
+                    pos += float(rng.uniform(1.8, 3.6))
+                pos = a + float(rng.uniform(0.4, 1.5))
+                while pos < b - 0.5:
+                    if exterior and rng.random() < 0.75:  # a window with a radiator below
+                        w = min(_u(rng, 1.0, 1.8), b - pos - 0.1)
+                        if w >= 0.8 and self._window(side, pos + w / 2, w):
+                            pos += w + float(rng.uniform(0.6, 1.6))
+                            continue
+                    w = _u(rng, 0.4, 0.9)
+                    if pos + w < b and rng.random() < 0.6:
+                        self._picture(side, pos + w / 2, w)
+                    pos += w + float(rng.uniform(1.0, 3.0))
+        for door in self.doors:
+            self._door_plates(door)
+        if self.sides and rng.random() < 0.5:
+            side = self.sides[int(rng.integers(len(self.sides)))]
+            runs = self._wall_runs(side, 0.6)
+            if runs:
+                a, b = runs[int(rng.integers(len(runs)))]
+                self._extinguisher(side, float(rng.uniform(a + 0.3, b - 0.3)))
+        self._ceiling_lights()
+
+    def _window(self, side: _Side, along_m: float, w: float) -> bool:
+        z0, h = 0.9, min(1.35, self.ceiling_m - 1.25)
+        parts = [
+            _decor_box(0.0, z0, w, h, 0.01, "window"),
+            _decor_box(0.0, z0 - 0.06, w + 0.1, 0.06, 0.08, "window_frame"),  # sill
+            _decor_box(0.0, z0 + h, w + 0.1, 0.06, 0.04, "window_frame"),
+            _decor_box(0.0, z0, 0.05, h, 0.04, "window_frame", -w / 2 - 0.025),
+            _decor_box(0.0, z0, 0.05, h, 0.04, "window_frame", w / 2 + 0.025),
+            _decor_box(0.0, z0, 0.04, h, 0.03, "window_frame"),  # mullion
+        ]
+        if not self._mount(side, along_m, parts, "window", margin_m=0.2):
+            return False
+        radiator = [
+            _decor_box(0.0, 0.12, w * 0.8, 0.6, 0.1, "radiator"),
+            _decor_box(0.0, 0.02, 0.04, 0.1, 0.05, "metal", -w * 0.35),
+            _decor_box(0.0, 0.02, 0.04, 0.1, 0.05, "metal", w * 0.35),
+        ]
+        x, y = side.point(along_m, self.wall_offset_m + 0.03)
+        prims = _to_world(radiator, x, y, side.facing_rad, "radiator")
+        if self.p.is_free(prims, 0.05):
+            self.p.try_place(prims)
+        return True
+
+    def _picture(self, side: _Side, along_m: float, w: float) -> bool:
+        rng = self.rng
+        h = round(w * float(rng.uniform(0.7, 1.4)), 2)
+        z0 = float(rng.uniform(1.15, 1.45))
+        if z0 + h > self.ceiling_m - 0.3:
+            return False
+        poster = _pick(rng, ("poster_a", "poster_b", "poster_c", "poster_d"))
+        parts = [
+            _decor_box(0.0, z0 - 0.03, w + 0.06, h + 0.06, 0.02, "picture_frame"),
+            _decor_box(0.02, z0, w, h, 0.003, poster),
+        ]
+        return self._mount(side, along_m, parts, "picture")
+
+    def _door_plates(self, door: Door) -> None:
+        """A light switch beside a door on this room's side, and a name sign on the other."""
+        ux, uy = math.cos(door.along_rad), math.sin(door.along_rad)
+        nx, ny = -uy, ux
+        geo, floor = self.p.geometry, self.p.floor
+        for sign in (1.0, -1.0):
+            for k in range(1, 12):  # the first floor cell of this room in front of the door
+                x, y = door.x_m + sign * nx * k * 0.05, door.y_m + sign * ny * k * 0.05
+                row, col = (int(v) for v in geo.world_to_cell(x, y))
+                if bool(geo.contains(row, col)) and floor[row, col]:
+                    break
+            else:
+                continue
+            face = (k - 0.5) * 0.05
+            facing = math.atan2(sign * ny, sign * nx)
+            for end, _z0, parts, group in (
+                (
+                    1.0,
+                    1.05,
+                    [_decor_box(0.0, 1.05, 0.08, 0.08, 0.012, "plastic_white")],
+                    "switch",
+                ),
+                (
+                    -1.0,
+                    1.45,
+                    [_decor_box(0.0, 1.45, 0.3, 0.2, 0.01, "sign")],
+                    "door_sign",
+                ),
+            ):
+                off = door.width_m / 2 + 0.25
+                wx = door.x_m + sign * nx * face + end * ux * off
+                wy = door.y_m + sign * ny * face + end * uy * off
+                behind_r, behind_c = (
+                    int(v) for v in geo.world_to_cell(wx - sign * nx * 0.08, wy - sign * ny * 0.08)
+                )
+                if not (
+                    bool(geo.contains(behind_r, behind_c))
+                    and self.walls is not None
+                    and self.walls[behind_r, behind_c]
+                ):
+                    continue
+                prims = _to_world(parts, wx, wy, facing, group)
+                if self.p.is_free(prims, 0.05):
+                    self.p.placed += prims
+            return
+
+    def _extinguisher(self, side: _Side, along_m: float) -> bool:
+        parts = [
+            _cyl(0.11, 0.0, 0.12, 0.08, 0.5, "red"),
+            _cyl(0.11, 0.0, 0.62, 0.03, 0.08, "metal_dark"),
+            _box(0.15, 0.04, 0.5, 0.1, 0.02, 0.03, "plastic_black"),
+            _decor_box(0.0, 0.9, 0.15, 0.15, 0.005, "sign"),
+        ]
+        x, y = side.point(along_m, self.wall_offset_m)
+        prims = _to_world(parts, x, y, side.facing_rad, "fire_extinguisher")
+        return self.p.is_free(prims, 0.1) and self.p.try_place(prims)
+
+    def _ceiling_lights(self) -> None:
+        x0, y0, x1, y1 = self.rect
+        pitch = 2.4 if self.ceiling_m < 3.2 else 3.6
+        nx, ny = max(int((x1 - x0) / pitch), 1), max(int((y1 - y0) / pitch), 1)
+        for i in range(nx):
+            for j in range(ny):
+                x = x0 + (i + 0.5) * (x1 - x0) / nx
+                y = y0 + (j + 0.5) * (y1 - y0) / ny
+                panel = _to_world(
+                    [
+                        _box(0.0, 0.0, self.ceiling_m - 0.03, 0.6, 0.6, 0.03, "light_panel"),
+                    ],
+                    x,
+                    y,
+                    0.0,
+                    "ceiling_light",
+                )
+                if self.p.is_free(panel, 0.0):
+                    self.p.placed += panel
+
     # -- categories ----------------------------------------------------------------------------
 
     def office(self) -> None:
@@ -726,6 +1234,17 @@ class _Furnisher:
         area = (x1 - x0) * (y1 - y0)
         desks = max(1, min(6, int(area / float(rng.uniform(5.0, 9.0)))))
         fabric = _pick(rng, ("fabric_blue", "fabric_grey", "fabric_red"))
+        # a whiteboard or pin board first, on the longest wall, above where desks will stand
+        if self.sides:
+            side = max(self.sides, key=lambda s: s.length_m)
+            kind = "whiteboard" if rng.random() < 0.5 else "notice_board"
+            bw = min(side.length_m * 0.5, _u(rng, 1.2, 2.0))
+            bx, by = side.point(side.length_m * float(rng.uniform(0.3, 0.7)), 0.02)
+            board = _wall_board(rng, kind, bw)
+            lifted = [
+                (sh, (cx, cy, cz + 0.35), hs, yw, m) for sh, (cx, cy, cz), hs, yw, m in board[0]
+            ]
+            self._put((lifted, board[1], board[2]), bx, by, side.facing_rad, kind)
         sides = sorted(self.sides, key=lambda s: -s.length_m)
         n = 0
         for side in sides:
@@ -735,10 +1254,13 @@ class _Furnisher:
                 _, d, w = desk
                 if pos + w > side.length_m - 0.1:
                     break
+                parts = list(desk[0])
+                parts += _lamp(-d / 2 + 0.12, w / 2 - 0.15, 0.74, "desk")
+                parts.append(_box(-0.05, -w / 2 + 0.2, 0.0, 0.45, 0.2, 0.45, "plastic_black"))
                 x, y = side.point(pos + w / 2, d / 2 + 0.02)
-                chair = _chair(rng, fabric)
+                chair = _office_chair(rng, fabric)
                 cx, cy = side.point(pos + w / 2 + float(rng.uniform(-0.2, 0.2)), d + 0.3)
-                prims = _to_world(desk[0], x, y, side.facing_rad, "desk") + _to_world(
+                prims = _to_world(parts, x, y, side.facing_rad, "desk") + _to_world(
                     chair[0],
                     cx,
                     cy,
@@ -752,9 +1274,11 @@ class _Furnisher:
                     pos += 0.3
             if n >= desks:
                 break
-        self.along_wall(_cabinet, "cabinet", int(rng.integers(1, 3)))
+        self.along_wall(_filing_cabinet, "filing_cabinet", int(rng.integers(1, 4)))
         if rng.random() < 0.5:
-            self.along_wall(_bookshelf, "bookshelf", 1)
+            self.along_wall(_cabinet, "cabinet", 1)
+        if rng.random() < 0.6:  # a low shelf, not a library
+            self.along_wall(lambda r: _shelf_unit(r, _u(r, 0.8, 1.2)), "bookshelf", 1)
         if rng.random() < 0.5:
             self.along_wall(_plant, "plant", 1)
         self.along_wall(_bin, "bin", 1)
@@ -762,7 +1286,7 @@ class _Furnisher:
     def laboratory(self) -> None:
         rng = self.rng
         x0, y0, x1, y1 = self.rect
-        self.along_wall(_fume_hood, "fume_hood", 1 if rng.random() < 0.8 else 2)
+        self.along_wall(_fume_hood, "fume_hood", 1 if rng.random() < 0.7 else 2)
         benches = int(rng.integers(2, 5))
         self.along_wall(lambda r: _lab_bench(r, _u(r, 1.6, 3.0)), "lab_bench", benches)
         short = min(x1 - x0, y1 - y0)
@@ -778,8 +1302,22 @@ class _Furnisher:
                 "lab_bench",
             )
         self.along_wall(_instrument_shelf, "instrument_shelf", int(rng.integers(1, 3)))
-        fabric = _pick(rng, ("fabric_grey", "fabric_blue"))
-        self.scatter(lambda r: _chair(r, fabric), "chair", int(rng.integers(1, 4)), 1.0)
+        # stools at the benches
+        benches_placed = [
+            q for q in self.p.placed if q.group == "lab_bench" and q.half_size_m[2] > 0.4
+        ]
+        for bench in benches_placed[:6]:
+            yaw = bench.yaw_rad
+            c, s = math.cos(yaw), math.sin(yaw)
+            hx, hy = bench.half_size_m[0], bench.half_size_m[1]
+            for k in range(max(1, int(hy * 2 / 1.0))):
+                t = -hy + (k + 0.5) * (2 * hy) / max(1, int(hy * 2 / 1.0))
+                for front in (1.0, -1.0):
+                    lx = front * (hx + 0.3)
+                    x = bench.center_m[0] + c * lx - s * t
+                    y = bench.center_m[1] + s * lx + c * t
+                    if self._put(_stool(rng), x, y, 0.0, "stool"):
+                        break
         self.along_wall(_bin, "bin", 1)
 
     def seminar_room(self) -> None:
@@ -850,33 +1388,54 @@ class _Furnisher:
     def study_room(self) -> None:
         rng = self.rng
         x0, y0, x1, y1 = self.rect
+        wood = _pick(rng, ("wood_light", "wood_dark"))
+        # carrels along the longest wall, then tall full bookshelves lining the other walls
+        sides = sorted(self.sides, key=lambda s: -s.length_m)
+        if sides:
+            self.along_wall(
+                lambda r: _carrel(r, wood),
+                "carrel",
+                int(rng.integers(2, 6)),
+                gap_m=0.02,
+                spacing_m=(0.0, 0.05),
+                sides=[sides[0]],
+            )
         self.along_wall(
-            _bookshelf, "bookshelf", int(rng.integers(2, 6)), gap_m=0.02, spacing_m=(0.0, 0.2)
+            lambda r: _bookshelf(r, height_m=_u(r, 1.9, 2.3), fill=(0.85, 1.0)),
+            "bookshelf",
+            40,
+            gap_m=0.02,
+            spacing_m=(0.0, 0.05),
+            sides=sides[1:] or sides,
         )
-        fabric = _pick(rng, ("fabric_blue", "fabric_grey", "fabric_red"))
         area = (x1 - x0) * (y1 - y0)
-        tables = max(1, min(4, int(area / 12.0)))
-        for _ in range(tables * 6):
+        tables = max(1, min(4, int(area / 10.0)))
+        for _ in range(tables * 8):
             if tables <= 0:
                 break
-            w, d = _u(rng, 1.2, 2.0), _u(rng, 0.8, 1.0)
-            margin = d / 2 + 0.95
+            w, d = _u(rng, 1.8, 3.0), _u(rng, 1.0, 1.2)
+            margin = d / 2 + 0.75
             if x1 - x0 < 2 * margin or y1 - y0 < 2 * margin:
-                break
+                w, d, margin = 1.4, 0.9, 0.45 + 0.75
+                if x1 - x0 < 2 * margin or y1 - y0 < 2 * margin:
+                    break
             x = float(rng.uniform(x0 + margin, x1 - margin))
             y = float(rng.uniform(y0 + margin, y1 - margin))
             yaw = 0.0 if rng.random() < 0.5 else math.pi / 2
-            prims = _to_world(_table(rng, w, d)[0], x, y, yaw, "table")
-            per_side = max(1, int(w / 0.7))
+            parts = _table(rng, w, d)[0]
+            for k in range(max(1, int(w / 1.2))):  # reading lamps down the middle
+                ly = -w / 2 + (k + 0.5) * w / max(1, int(w / 1.2))
+                parts += _lamp(0.0, ly, 0.74, "reading")
+                parts.append(_box(0.15, ly + 0.3, 0.74, 0.22, 0.3, 0.03, "books"))
+            prims = _to_world(parts, x, y, yaw, "table")
+            per_side = max(2, int(w / 0.6))
+            c, s = math.cos(yaw), math.sin(yaw)
             for side in (-1.0, 1.0):
                 for k in range(per_side):
-                    if rng.random() < 0.15:
-                        continue
                     ly = -w / 2 + (k + 0.5) * w / per_side
-                    lx = side * (d / 2 + 0.2)
-                    c, s = math.cos(yaw), math.sin(yaw)
+                    lx = side * (d / 2 + 0.12)
                     prims += _to_world(
-                        _chair(rng, fabric)[0],
+                        _wood_chair(rng, wood)[0],
                         x + c * lx - s * ly,
                         y + s * lx + c * ly,
                         yaw + (math.pi if side > 0 else 0.0),
@@ -884,26 +1443,113 @@ class _Furnisher:
                     )
             if self.p.try_place(prims):
                 tables -= 1
-        if rng.random() < 0.6:
-            self.along_wall(_plant, "plant", 1)
 
     def water_room(self) -> None:
-        rng = self.rng
-        washroom = rng.random() < 0.4
-        self.along_wall(lambda r: _counter(r, _u(r, 1.2, 2.8), washroom), "counter", 1)
-        if not washroom:
-            self.along_wall(_fridge, "fridge", 1)
-        self.along_wall(_dispenser, "water_dispenser", 1)
-        self.along_wall(_bin, "bin", int(rng.integers(1, 4)), spacing_m=(0.05, 0.3))
-        # tiles on the free stretches of every wall side, in panels of about a metre
-        h = _u(rng, 1.2, 1.8)
+        if self.rng.random() < 0.5:
+            self.washroom()
+        else:
+            self.kitchenette()
+
+    def _tile_walls(self, height_m: float) -> None:
+        """Tiles on every stretch of wall up to `height_m` [m], in panels of about a metre."""
         for side in self.sides:
-            panels = max(1, int(side.length_m / 1.0))
-            pw = (side.length_m - 0.04) / panels
-            for k in range(panels):
-                x, y = side.point(0.02 + (k + 0.5) * pw, 0.006)
-                tile = [_box(0.0, 0.0, 0.0, 0.012, pw, h, "tiles")]
-                self.p.try_place(_to_world(tile, x, y, side.facing_rad, "tiles"), check_flow=False)
+            for a, b in self._wall_runs(side):
+                panels = max(1, int(round((b - a) / 1.0)))
+                pw = (b - a) / panels
+                for k in range(panels):
+                    x, y = side.point(a + (k + 0.5) * pw, 0.0)
+                    tile = [_decor_box(0.0, 0.0, pw, height_m, 0.012, "tiles")]
+                    self.p.try_place_flat(_to_world(tile, x, y, side.facing_rad, "tiles"))
+        self.wall_offset_m = 0.012
+
+    def _far_side(self) -> list[_Side]:
+        """Wall sides ordered from the farthest from the doors to the nearest."""
+
+        def door_dist(side: _Side) -> float:
+            mx, my = side.point(side.length_m / 2, 0.0)
+            return min((math.hypot(d.x_m - mx, d.y_m - my) for d in self.doors), default=0.0)
+
+        return sorted(self.sides, key=lambda s: -door_dist(s))
+
+    def washroom(self) -> None:
+        rng = self.rng
+        self._tile_walls(_u(rng, 1.3, 2.0))
+        laminate = _pick(rng, ("laminate_grey", "laminate_beige", "laminate_blue"))
+        order = self._far_side()
+        stalls_on = None
+        for side in order:  # the stalls against the wall farthest from the door
+            if side.length_m < 1.0:
+                continue
+            length = min(side.length_m - 0.1, 3.6)
+            block = _stall_block(rng, length, laminate)
+            for along in (0.05 + block[2] / 2, side.length_m - 0.05 - block[2] / 2):
+                x, y = side.point(along, block[1] / 2 + self.wall_offset_m)
+                if self._put(block, x, y, side.facing_rad, "toilet_stall"):
+                    stalls_on = side
+                    break
+            if stalls_on is not None:
+                break
+        rest = [s for s in order if s is not stalls_on]
+        longs = sorted(rest, key=lambda s: -s.length_m)
+        sinks = self.along_wall(
+            _washbasin,
+            "washbasin",
+            int(rng.integers(2, 5)),
+            gap_m=self.wall_offset_m,
+            spacing_m=(0.1, 0.25),
+            sides=longs[:1],
+        )
+        if sinks == 0:
+            self.along_wall(_washbasin, "washbasin", 2, gap_m=self.wall_offset_m, sides=longs)
+        if rng.random() < 0.6 and len(longs) > 1:
+            n = int(rng.integers(2, 4))
+            self.along_wall(
+                lambda r: _urinal(r, True),
+                "urinal",
+                n,
+                gap_m=self.wall_offset_m,
+                spacing_m=(0.05, 0.15),
+                sides=longs[1:2],
+            )
+        self.along_wall(_hand_dryer, "hand_dryer", 1, gap_m=self.wall_offset_m, sides=longs)
+        self.along_wall(_towel_dispenser, "towel_dispenser", 1, gap_m=self.wall_offset_m)
+        self.along_wall(_bin, "bin", int(rng.integers(1, 3)), gap_m=self.wall_offset_m + 0.02)
+        # a floor drain close to a wall, where the robot's body never reaches anyway
+        drain = [_box(0.0, 0.0, 0.0, 0.16, 0.16, 0.004, "metal_dark")]
+        self.along_wall(
+            lambda r: (drain, 0.16, 0.16), "floor_drain", 1, gap_m=self.wall_offset_m + 0.04
+        )
+
+    def kitchenette(self) -> None:
+        rng = self.rng
+        longs = sorted(self.sides, key=lambda s: -s.length_m)
+        placed = self.along_wall(
+            lambda r: _kitchen(r, _u(r, 1.8, 3.0)), "kitchen_counter", 1, sides=longs[:2]
+        )
+        if placed == 0:
+            self.along_wall(lambda r: _kitchen(r, _u(r, 1.2, 1.6)), "kitchen_counter", 1)
+        self.along_wall(_fridge, "fridge", 1)
+        self.along_wall(_dispenser, "water_dispenser", 1)
+        # a small table with chairs, against a wall or in the middle
+        wood = _pick(rng, ("wood_light", "wood_dark", "plastic_white"))
+        for side in longs[1:] + longs[:1]:
+            w = _u(rng, 0.8, 1.2)
+            parts = _table(rng, w, 0.7)[0]
+            for k, ly in enumerate((-w / 4, w / 4)):
+                parts += [
+                    (sh, (cx + 0.65, cy + ly, cz), hs, yw + math.pi, m)
+                    for sh, (cx, cy, cz), hs, yw, m in _wood_chair(rng, wood)[0]
+                ]
+                if k == 0:
+                    parts.append(_cyl(0.1, ly, 0.74, 0.045, 0.1, "plastic_white"))
+            x, y = side.point(side.length_m / 2 + float(rng.uniform(-0.5, 0.5)), 0.37)
+            if self._put((parts, 1.4, w), x, y, side.facing_rad, "table"):
+                break
+        self.along_wall(_bin, "bin", int(rng.integers(1, 3)), spacing_m=(0.05, 0.3))
+        if rng.random() < 0.6:
+            self.along_wall(
+                lambda r: _wall_board(r, "notice_board", _u(r, 0.8, 1.2)), "notice_board", 1
+            )
 
     def great_hall(self) -> None:
         rng = self.rng
@@ -1063,8 +1709,18 @@ def furnish_world(
                 crop.origin_y_m + q1 * res,
             )
         wall_sides = [s for s in _sides(rect) if _is_wall_side(s, walls[r0:r1, c0:c1], crop)]
-        furnisher = _Furnisher(placer, rect, wall_sides, room_doors, room.ceiling_m, rng)
+        furnisher = _Furnisher(
+            placer,
+            rect,
+            wall_sides,
+            room_doors,
+            room.ceiling_m,
+            rng,
+            walls[r0:r1, c0:c1],
+            lambda side: _is_exterior_side(side, walls, room_labels, openings, geometry),
+        )
         getattr(furnisher, room.category)()
+        furnisher.wall_detail()
         out += placer.placed
     return tuple(out)
 
@@ -1109,3 +1765,27 @@ def _is_wall_side(side: _Side, walls: np.ndarray, crop: GridGeometry) -> bool:
     is_wall = np.zeros(n, dtype=bool)
     is_wall[np.nonzero(inside)[0]] = walls[rows, cols]
     return side.length_m >= 1.0 and float(is_wall.mean()) >= 0.8
+
+
+def _is_exterior_side(
+    side: _Side,
+    walls: np.ndarray,
+    room_labels: np.ndarray,
+    openings: np.ndarray | None,
+    geometry: GridGeometry,
+) -> bool:
+    """Whether most of the band 0.4–0.6 m beyond this side lies outside the building."""
+    n = max(int(side.length_m / 0.25), 2)
+    along = np.linspace(0.1, side.length_m - 0.1, n)
+    out = 0
+    for a in along:
+        cells = [geometry.world_to_cell(*side.point(float(a), -d)) for d in (0.4, 0.6)]
+        for row, col in ((int(r), int(c)) for r, c in cells):
+            inside = bool(geometry.contains(row, col))
+            if not inside or (
+                not walls[row, col]
+                and room_labels[row, col] == 0
+                and (openings is None or not openings[row, col])
+            ):
+                out += 1
+    return side.length_m >= 1.0 and out >= 1.6 * n

@@ -36,6 +36,14 @@ MAX_IMAGE_SIZE = (640, 480)
 """Largest off-screen image (width, height) [px] a scene allows by default."""
 TEXTURE_PX = 64
 """Side of each generated texture [px]."""
+WALL_TEXTURE_PX = 192
+"""Side of each wall texture [px]: a wall segment's face is 1–2 m wide and up to 4.6 m high,
+so its detail needs more texels than a piece of furniture's."""
+WALL_SEGMENT_M = 1.5
+"""Length of the pieces walls are cut into [m]: a cube texture is stretched over each face of
+a box, so a wall textured at a fixed scale in metres needs boxes of about the same size."""
+WALL_VARIANTS = 3
+"""Different wall textures per building, used in turn by neighbouring wall segments."""
 TILE_M = 0.2
 """Side of a wall or floor tile [m]."""
 NEAR_M = 0.05
@@ -53,11 +61,13 @@ LIGHT_PALETTE: tuple[tuple[float, float, float], ...] = (
 
 @dataclass(frozen=True)
 class Scene:
-    """A compiled-ready scene: `xml` is MJCF, `assets` maps file names it uses to PNG bytes."""
+    """A compiled-ready scene: `xml` is MJCF, `assets` maps file names it uses to PNG bytes;
+    `n_wall_boxes` merged wall rectangles are cut into `n_wall_segments` textured boxes."""
 
     xml: str
     assets: dict[str, bytes] = field(default_factory=dict)
     n_wall_boxes: int = 0
+    n_wall_segments: int = 0
 
 
 def merge_rectangles(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
@@ -87,6 +97,23 @@ def merge_rectangles(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
     return sorted(rects)
 
 
+def wall_segments(
+    rects: list[tuple[int, int, int, int]], length_cells: float
+) -> list[tuple[int, int, int, int]]:
+    """Cut each rectangle (row0, col0, row1, col1), half-open [cells], along its longer side
+    into pieces of about `length_cells`; the pieces tile the rectangle exactly."""
+    out: list[tuple[int, int, int, int]] = []
+    for r0, c0, r1, c1 in rects:
+        along_cols = (c1 - c0) >= (r1 - r0)
+        lo, hi = (c0, c1) if along_cols else (r0, r1)
+        pieces = max(1, int(round((hi - lo) / max(length_cells, 1.0))))
+        cuts = np.round(np.linspace(lo, hi, pieces + 1)).astype(int).tolist()
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if b > a:
+                out.append((r0, a, r1, b) if along_cols else (a, c0, b, c1))
+    return out
+
+
 def fovy_deg(width: int, height: int, hfov_deg: float = XTION_HFOV_DEG) -> float:
     """Vertical field of view [deg] giving `hfov_deg` horizontally with square pixels."""
     return math.degrees(2.0 * math.atan(math.tan(math.radians(hfov_deg) / 2.0) * height / width))
@@ -106,14 +133,21 @@ def texture_image(
     rng: np.random.Generator,
     strength: float = 1.0,
     tiles: tuple[int, int] = (4, 4),
+    *,
+    size_px: int = TEXTURE_PX,
+    face_m: tuple[float, float] = (1.0, 1.0),
 ) -> np.ndarray:
-    """(TEXTURE_PX, TEXTURE_PX, 3) uint8 RGB texture of `kind` around base colour `rgb` [0, 1].
+    """(size_px, size_px, 3) uint8 RGB texture of `kind` around base colour `rgb` [0, 1].
 
     Kinds are those of `materials.Material.texture`; the base colour is baked in, so the
     material's own colour is white. `strength` scales the noise of "noise" textures;
     "planks" is the floor's version of "grain"; `tiles` = (across, up) counts of "tiles".
+    `METRIC_KINDS` (walls, door leaves) are drawn to scale for a face of `face_m` = (width,
+    height) [m] that the square image will be stretched over.
     """
-    n = TEXTURE_PX
+    if kind in METRIC_KINDS:
+        return _wall_image(kind, rgb, rng, strength, size_px, face_m)
+    n = size_px
     base = np.array(rgb, dtype=np.float64)
     img = np.broadcast_to(base, (n, n, 3)).copy()
     yy, xx = np.mgrid[0:n, 0:n]
@@ -140,7 +174,13 @@ def texture_image(
         across, up = max(tiles[0], 1), max(tiles[1], 1)
         width = 2 if min(n // across, n // up) >= 10 else 1
         grout = ((yy * up) % n < width * up) | ((xx * across) % n < width * across)
-        img *= (1.0 + 0.02 * _smooth_noise(rng, n, 1.0))[..., None]
+        # each tile its own shade, so a tiled wall is not periodic to a feature matcher
+        tone = rng.uniform(0.93, 1.05, (up, across))
+        accent = rng.random((up, across)) < 0.06
+        tone[accent] = 0.8
+        img *= (tone[(yy * up) // n, (xx * across) // n] + 0.02 * _smooth_noise(rng, n, 1.0))[
+            ..., None
+        ]
         img[grout] *= 0.62
     elif kind == "stripes":
         # A notice board: cork with pinned sheets of paper.
@@ -171,9 +211,140 @@ def texture_image(
         for y in range(m + 9, n - m - 3, 4):
             length = int(rng.integers(n // 4, n - 3 * m))
             img[y : y + 2, m + 3 : m + 3 + length] = (0.85, 0.88, 0.92)
+    elif kind == "poster":
+        _poster(img, base, rng)
+    elif kind == "mirror":
+        # A mirror: a cool grey gradient with diagonal streaks of light, a dark rim.
+        grad = 0.75 + 0.35 * (1.0 - yy / n)
+        streak = np.abs(((xx + yy) % (n // 2)) - n // 4) < n // 16
+        img[:] = base * grad[..., None]
+        img[streak] = np.clip(img[streak] * 1.25, 0.0, 1.0)
+        img[: n // 32 + 1] = img[-(n // 32) - 1 :] = 0.3
+        img[:, : n // 32 + 1] = img[:, -(n // 32) - 1 :] = 0.3
+    elif kind == "fins":
+        # A radiator's vertical fins: bright faces, dark gaps.
+        img *= (1.0 - 0.35 * ((xx % 6) < 2))[..., None]
+    elif kind == "sign":
+        # A door sign: a plate with a title line and two lines of small text.
+        img[:] = base
+        m = n // 8
+        img[m : 3 * m, m : n - m] = (0.95, 0.95, 0.95)
+        for y0 in (4 * m, 5 * m + 2):
+            length = int(rng.integers(n // 3, n - 2 * m))
+            img[y0 : y0 + m // 2, m : m + length] = (0.85, 0.85, 0.85)
+    elif kind == "window":
+        # Outside seen through a window: sky over a band of distant trees and buildings.
+        sky = np.array([0.62, 0.76, 0.92])
+        img[:] = sky * (0.85 + 0.25 * (1.0 - yy / n))[..., None]
+        horizon = int(n * 0.55)
+        skyline = horizon + (
+            ndimage.gaussian_filter1d(rng.standard_normal(n), 2.0, mode="wrap") * n / 14
+        ).astype(int)
+        below = yy >= np.clip(skyline, 0, n - 1)[None, :]
+        img[below] = (0.30, 0.40, 0.28)
+        for _ in range(int(rng.integers(2, 5))):
+            w, h = int(rng.integers(n // 10, n // 4)), int(rng.integers(n // 8, n // 3))
+            x0 = int(rng.integers(0, n - w))
+            img[horizon - h : horizon + 4, x0 : x0 + w] = rng.uniform(0.55, 0.8)
     elif kind is not None:
         raise WorldSpecError(f"unknown texture kind {kind!r}")
     return np.clip(np.round(img * 255.0), 0, 255).astype(np.uint8)
+
+
+def _poster(img: np.ndarray, base: np.ndarray, rng: np.random.Generator) -> None:
+    """Draw a poster in place on (n, n, 3) float image `img`: a title band, a picture (disc,
+    bars or blocks) and lines of text on a background near `base`."""
+    n = img.shape[0]
+    m = n // 10
+    img[:] = np.clip(base * rng.uniform(0.9, 1.1, 3), 0.0, 1.0)
+    ink = np.array((0.08, 0.08, 0.1)) if base.mean() > 0.5 else np.array((0.95, 0.95, 0.92))
+    accent = np.clip(rng.uniform(0.0, 1.0, 3), 0.05, 0.95)
+    img[m : 2 * m, m : n - m] = ink
+    img[m + 2 : 2 * m - 2, m + 2 : m + 2 + int(rng.integers(n // 4, n // 2))] = accent
+    yy, xx = np.mgrid[0:n, 0:n]
+    top, bottom = 3 * m, 6 * m
+    style = int(rng.integers(3))
+    if style == 0:  # a disc
+        cy, cx = (top + bottom) / 2, float(rng.uniform(3 * m, n - 3 * m))
+        img[(yy - cy) ** 2 + (xx - cx) ** 2 < (1.4 * m) ** 2] = accent
+    elif style == 1:  # a bar chart
+        x = m
+        while x < n - 2 * m:
+            h = int(rng.integers(m // 2, bottom - top))
+            img[bottom - h : bottom, x : x + m // 2 + 1] = accent if x % 2 else ink
+            x += m
+    else:  # a few blocks
+        for _ in range(4):
+            w, h = int(rng.integers(m, 3 * m)), int(rng.integers(m, 2 * m))
+            x0, y0 = int(rng.integers(m, n - m - w)), int(rng.integers(top, bottom - h + 1))
+            img[y0 : y0 + h, x0 : x0 + w] = rng.uniform(0.1, 0.9, 3)
+    for y0 in range(bottom + m // 2, n - m, max(m // 2 + 1, 3)):
+        length = int(rng.integers(n // 3, n - 2 * m))
+        img[y0 : y0 + max(m // 4, 1), m : m + length] = ink
+
+
+METRIC_KINDS = ("plaster", "masonry", "veneer")
+"""Texture kinds drawn to scale in metres for the face they cover (see `texture_image`)."""
+METRIC_FACE_M = {"veneer": (1.0, 2.05)}
+"""Face (w, h) [m] a furniture material of a metric kind is drawn for: a door leaf."""
+
+
+def _wall_image(
+    kind: str,
+    rgb: tuple[float, float, float],
+    rng: np.random.Generator,
+    strength: float,
+    size_px: int,
+    face_m: tuple[float, float],
+) -> np.ndarray:
+    """A wall texture drawn at a fixed scale in metres on a face of `face_m` (w, h) [m], then
+    squeezed into a (size_px, size_px, 3) uint8 image that a cube map stretches back.
+
+    "plaster": mottled paint with fine speckles (spots of 1–3 cm), what a feature matcher
+    needs on a plain wall; "masonry": painted blockwork, 0.4 × 0.2 m blocks in running bond,
+    each its own shade, with speckles too; "veneer": a door's wood, fine vertical grain with
+    dark pores. `strength` scales the contrast.
+    """
+    n = size_px
+    face_w, face_h = max(face_m[0], 1e-3), max(face_m[1], 1e-3)
+    texel_m = face_w / n
+    rows = max(int(round(face_h / texel_m)), 1)
+    base = np.array(rgb, dtype=np.float64)
+    shade = np.ones((rows, n))
+    coarse = ndimage.gaussian_filter(rng.standard_normal((rows, n)), 0.12 / texel_m, mode="wrap")
+    shade += 0.04 * strength * coarse / (coarse.std() + 1e-9)
+    fine = ndimage.gaussian_filter(rng.standard_normal((rows, n)), 0.006 / texel_m, mode="wrap")
+    shade += 0.03 * strength * fine / (fine.std() + 1e-9)
+    # speckles: small spots a little darker or lighter than the paint
+    spots = max(int(face_w * face_h * 220), 1)
+    ys = rng.integers(0, rows, spots)
+    xs = rng.integers(0, n, spots)
+    radius = rng.uniform(0.006, 0.016, spots) / texel_m
+    tone = rng.choice([-1.0, 1.0], spots, p=[0.7, 0.3]) * rng.uniform(0.06, 0.14, spots)
+    canvas = np.zeros((rows, n))
+    for y, x, r, t in zip(ys.tolist(), xs.tolist(), radius.tolist(), tone.tolist(), strict=True):
+        cv2.circle(canvas, (x, y), max(int(round(r)), 1), t, thickness=-1, lineType=cv2.LINE_AA)
+    shade += strength * canvas
+    if kind == "veneer":
+        yy, xx = np.mgrid[0:rows, 0:n].astype(np.float64)
+        wobble = ndimage.gaussian_filter(rng.standard_normal((rows, n)), 0.05 / texel_m)
+        wobble *= 0.02 / texel_m / (wobble.std() + 1e-9)
+        period = float(rng.uniform(0.008, 0.014)) / texel_m
+        shade *= 1.0 + 0.12 * strength * np.sin((xx + wobble) * 2.0 * math.pi / period)
+    elif kind == "masonry":
+        block_w, block_h = 0.4 / texel_m, 0.2 / texel_m
+        yy, xx = np.mgrid[0:rows, 0:n].astype(np.float64)
+        course = np.floor(yy / block_h)
+        offset = np.where(course % 2 == 1, block_w / 2, 0.0)
+        index = np.floor((xx + offset) / block_w).astype(int)
+        tones = rng.uniform(-1.0, 1.0, (int(course.max()) + 1, int(index.max()) + 1))
+        shade *= 1.0 + 0.035 * strength * tones[course.astype(int), index]
+        joint = max(0.012 / texel_m, 1.0)
+        grout = ((yy % block_h) < joint) | (((xx + offset) % block_w) < joint)
+        shade[grout] *= 1.0 - 0.16 * strength
+    metric = np.clip(base[None, None, :] * shade[..., None], 0.0, 1.0).astype(np.float32)
+    image = cv2.resize(metric, (n, n), interpolation=cv2.INTER_AREA)
+    return np.clip(np.round(image * 255.0), 0, 255).astype(np.uint8)
 
 
 def cube_faces(image_rgb: np.ndarray) -> np.ndarray:
@@ -235,11 +406,14 @@ class _Builder:
         texrepeat: float | None = None,
         strength: float = 1.0,
         tiles: tuple[int, int] = (4, 4),
+        size_px: int = TEXTURE_PX,
+        face_m: tuple[float, float] = (1.0, 1.0),
     ) -> str:
         """Declare material `name` (with its texture); returns the material's name.
 
         `texrepeat` [1/m] makes a 2D texture repeated per metre (for the floor plane);
-        otherwise the texture is a cube map stretched over each face of a box.
+        otherwise the texture is a cube map stretched over each face of a box (of `face_m`
+        (w, h) [m] for the wall kinds).
         """
         specular = 0.15
         if mat.texture is None:
@@ -250,7 +424,11 @@ class _Builder:
             return name
         file = f"tex_{name}.png"
         kind = "planks" if texrepeat is not None and mat.texture == "grain" else mat.texture
-        image = texture_image(kind, mat.rgba[:3], self.rng, strength, tiles)
+        if kind in METRIC_FACE_M:
+            face_m, size_px = METRIC_FACE_M[kind], max(size_px, 2 * TEXTURE_PX)
+        image = texture_image(
+            kind, mat.rgba[:3], self.rng, strength, tiles, size_px=size_px, face_m=face_m
+        )
         # Boxes need cube textures with texuniform false (a 2D texture on a box streaks);
         # the floor plane takes a 2D texture repeated per metre.
         if texrepeat is None:
@@ -327,8 +505,7 @@ def build_scene(
     res = geo.resolution_m
     b = _Builder(rng)
 
-    # Walls are long boxes, so their texture is stretched: keep its noise faint.
-    wall_mat = b.material("wall", WALL_PALETTE[int(rng.integers(len(WALL_PALETTE)))], strength=0.35)
+    wall_style = WALL_PALETTE[int(rng.integers(len(WALL_PALETTE)))]
     floor_mat = b.material(
         "floor", FLOOR_PALETTE[int(rng.integers(len(FLOOR_PALETTE)))], texrepeat=1.0
     )
@@ -351,12 +528,22 @@ def build_scene(
 
     heights = _ceiling_heights(world)
     wall_top = max(world.wall_height_m, float(heights.max(initial=0.0)))
+    wall_mats = [
+        b.material(
+            f"wall_{k}",
+            wall_style,
+            size_px=WALL_TEXTURE_PX,
+            face_m=(WALL_SEGMENT_M, wall_top),
+        )
+        for k in range(WALL_VARIANTS)
+    ]
     wall_rects = merge_rectangles(world.walls)
-    for r0, c0, r1, c1 in wall_rects:
+    segments = wall_segments(wall_rects, WALL_SEGMENT_M / res)
+    for k, (r0, c0, r1, c1) in enumerate(segments):
         cx = geo.origin_x_m + (c0 + c1) / 2.0 * res
         cy = geo.origin_y_m + (r0 + r1) / 2.0 * res
         half = ((c1 - c0) * res / 2.0, (r1 - r0) * res / 2.0, wall_top / 2.0)
-        b.box((cx, cy, wall_top / 2.0), half, wall_mat)
+        b.box((cx, cy, wall_top / 2.0), half, wall_mats[k % WALL_VARIANTS])
 
     for height in np.unique(heights):
         for r0, c0, r1, c1 in merge_rectangles(heights == height):
@@ -437,4 +624,6 @@ def build_scene(
             "</mujoco>",
         ]
     )
-    return Scene(xml=xml, assets=b.assets, n_wall_boxes=len(wall_rects))
+    return Scene(
+        xml=xml, assets=b.assets, n_wall_boxes=len(wall_rects), n_wall_segments=len(segments)
+    )

@@ -17,11 +17,13 @@ from mission.backends.sim.render_gl import import_mujoco
 from mission.backends.sim.scene import (
     CAMERA_NAME,
     TEXTURE_PX,
+    WALL_SEGMENT_M,
     build_scene,
     cube_faces,
     fovy_deg,
     merge_rectangles,
     texture_image,
+    wall_segments,
 )
 from mission.backends.sim.world import Primitive
 
@@ -42,12 +44,51 @@ def test_merged_rectangles_cover_the_mask_exactly_once(mask: np.ndarray) -> None
     assert all(r1 > r0 and c1 > c0 for r0, c0, r1, c1 in rects)
 
 
-def test_walls_of_a_box_room_become_four_boxes() -> None:
+def test_walls_of_a_box_room_become_four_boxes_cut_into_segments() -> None:
     world = box_world()
     scene = build_scene(world)
     assert scene.n_wall_boxes == 4
-    wall_geoms = re.findall(r'<geom type="box"[^>]*material="wall"', scene.xml)
-    assert len(wall_geoms) == 4
+    wall_geoms = re.findall(r'<geom type="box"[^>]*material="wall_\d"', scene.xml)
+    assert len(wall_geoms) == scene.n_wall_segments
+    # two 6.3 m and two 4 m walls, in pieces of about WALL_SEGMENT_M
+    assert scene.n_wall_segments == 2 * round(6.3 / WALL_SEGMENT_M) + 2 * round(
+        4.3 / WALL_SEGMENT_M
+    )
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 90), st.integers(1, 90), st.floats(1.0, 40.0))
+def test_wall_segments_tile_a_rectangle_exactly(height: int, width: int, length: float) -> None:
+    rect = (2, 3, 2 + height, 3 + width)
+    segments = wall_segments([rect], length)
+    count = _paint((height + 5, width + 6), segments)
+    expected = np.zeros_like(count)
+    expected[2 : 2 + height, 3 : 3 + width] = 1
+    assert np.array_equal(count, expected)
+    for r0, c0, r1, c1 in segments:  # cut across the longer side only, into ~length pieces
+        if width >= height:
+            assert (r0, r1) == (2, 2 + height) and c1 - c0 <= 1.5 * length + 1
+        else:
+            assert (c0, c1) == (3, 3 + width) and r1 - r0 <= 1.5 * length + 1
+
+
+@pytest.mark.parametrize("kind", ["plaster", "masonry", "veneer"])
+def test_wall_textures_carry_corners_everywhere(kind: str) -> None:
+    """A feature matcher finds corners on every part of a wall texture at 320x240 scale."""
+    import cv2
+
+    img = texture_image(
+        kind, (0.85, 0.84, 0.8), np.random.default_rng(3), size_px=192, face_m=(1.5, 2.8)
+    )
+    assert img.shape == (192, 192, 3)
+    mean = img.reshape(-1, 3).mean(axis=0) / 255.0
+    assert np.allclose(mean, (0.85, 0.84, 0.8), atol=0.08)
+    grey = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+    fast = cv2.FastFeatureDetector.create(threshold=8)
+    points = np.array([k.pt for k in fast.detect(grey)])
+    assert len(points) > 0
+    cells = {(int(x) // 48, int(y) // 48) for x, y in points}
+    assert len(cells) == 16  # corners in every quarter-by-quarter cell of the image
 
 
 def test_door_opening_is_left_open() -> None:
@@ -88,7 +129,23 @@ def test_unknown_furniture_material_is_named() -> None:
 
 
 @pytest.mark.parametrize(
-    "kind", [None, "noise", "grain", "planks", "checker", "stripes", "books", "screen", "tiles"]
+    "kind",
+    [
+        None,
+        "noise",
+        "grain",
+        "planks",
+        "checker",
+        "stripes",
+        "books",
+        "screen",
+        "tiles",
+        "poster",
+        "mirror",
+        "fins",
+        "sign",
+        "window",
+    ],
 )
 def test_every_texture_kind_is_an_image_around_its_colour(kind: str | None) -> None:
     img = texture_image(kind, (0.5, 0.4, 0.3), np.random.default_rng(1))
