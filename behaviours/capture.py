@@ -6,6 +6,7 @@ from py_trees.common import Access, Status
 
 from behaviours import keys
 from behaviours.robot_behaviour import RobotBehaviour
+from mapping.geometry import Pose2D, wrap_angle
 from motion.rotation import RotationParams, rotate_to
 from perception.sensors import RgbdFrame
 from perception.views import N_VIEWS, view_yaws_rad
@@ -14,7 +15,8 @@ from perception.views import N_VIEWS, view_yaws_rad
 class CaptureViews(RobotBehaviour):
     """Rotate through `n_views` yaws 360°/n apart, starting at the current heading.
 
-    Blackboard: writes PLACE_VIEWS (list of RgbdFrame, in capture order) when done.
+    Blackboard: writes, when done, PLACE_VIEWS (list of RgbdFrame, in capture order),
+    PLACE_YAWS (the measured yaw of each, unwrapped so they increase) and PLACE_POSE.
     At each yaw the robot stops, waits `settle_s` on the backend clock, and captures.
     RUNNING while turning; SUCCESS with all views; FAILURE when a turn takes longer than
     `turn_timeout_s` (the base is blocked). Stops the base when pre-empted.
@@ -34,16 +36,20 @@ class CaptureViews(RobotBehaviour):
         self.settle_s = settle_s
         self.turn_timeout_s = turn_timeout_s
         self.bb = self.attach_blackboard_client(name=name)
-        self.bb.register_key(key=keys.PLACE_VIEWS, access=Access.WRITE)
+        for key in (keys.PLACE_VIEWS, keys.PLACE_YAWS, keys.PLACE_POSE):
+            self.bb.register_key(key=key, access=Access.WRITE)
         self._targets: list[float] = []
         self._frames: list[RgbdFrame] = []
+        self._yaws: list[float] = []
+        self._start: Pose2D | None = None
         self._reached_at: float | None = None
         self._turn_started: float = 0.0
 
     def initialise(self) -> None:
-        start = self.robot.pose.pose_map().yaw_rad
-        self._targets = list(view_yaws_rad(self.n_views, start))
+        self._start = self.robot.pose.pose_map()
+        self._targets = list(view_yaws_rad(self.n_views, self._start.yaw_rad))
         self._frames = []
+        self._yaws = []
         self._reached_at = None
         self._turn_started = self.robot.clock.now_s()
 
@@ -71,10 +77,13 @@ class CaptureViews(RobotBehaviour):
             self.feedback_message = f"settling for view {index + 1}/{self.n_views}"
             return Status.RUNNING
         self._frames.append(robot.camera.capture())
+        self._yaws.append(self._targets[index] + wrap_angle(yaw - self._targets[index]))
         self._reached_at = None
         self._turn_started = now
         if len(self._frames) == self.n_views:
             self.bb.set(keys.PLACE_VIEWS, list(self._frames))
+            self.bb.set(keys.PLACE_YAWS, list(self._yaws))
+            self.bb.set(keys.PLACE_POSE, self._start)
             self.feedback_message = f"captured {self.n_views} views"
             return Status.SUCCESS
         self.feedback_message = f"captured view {len(self._frames)}/{self.n_views}"

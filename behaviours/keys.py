@@ -19,10 +19,13 @@ MAP_SEMANTIC = "/map/semantic"  # mapping.semantic.SemanticMap
 EXPLORE_GOAL = "/explore/goal"  # the selected frontier goal, or None
 EXPLORE_PATH = "/explore/path"  # np.ndarray (N, 2) [m], map frame, to the goal
 EXPLORE_BLACKLIST = "/explore/blacklist"  # goals that failed, with their time
-EXPLORE_FAILURE = "/explore/failure"  # str, why the last goal failed ("" when none)
+EXPLORE_FAILURE = "/explore/failure"  # str, why the last drive failed ("" when none)
+EXPLORE_EXHAUSTED = "/explore/exhausted"  # "" while frontiers remain, else the reason
 
 # The place being observed
 PLACE_VIEWS = "/place/views"  # list[perception.sensors.RgbdFrame], the 8 views
+PLACE_YAWS = "/place/yaws"  # list[float], yaw [rad] of each view, increasing (unwrapped)
+PLACE_POSE = "/place/pose"  # Pose2D where the sweep began
 PLACE_PANORAMA = "/place/panorama"  # np.ndarray (H, W, 3) uint8
 PLACE_STITCH = "/place/stitch"  # the stitcher's per-seam diagnostics
 PLACE_CLASSIFICATION = "/place/classification"  # perception...Classification

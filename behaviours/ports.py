@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
+import numpy as np
+
 from mapping.geometry import Odometry, Pose2D
 from perception.sensors import RgbdFrame
 
@@ -69,3 +71,47 @@ class RobotPorts:
     base: Base
     pose: PoseSource
     clock: Clock
+
+
+@runtime_checkable
+class PlaceClassifierPort(Protocol):
+    """Anything that names a place from its views or panorama (perception's PlaceClassifier)."""
+
+    def classify(
+        self, views: list[np.ndarray] | None = None, panorama: np.ndarray | None = None
+    ) -> object:
+        """A result with `probabilities` ((8,) over CATEGORIES) and `label`."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class ObservedPlace:
+    """Everything observed at one place, as the Recorder receives it.
+
+    index: 0-based place number; pose: where the views were taken (map frame); views: the 8
+    frames in capture order; panorama: (H, W, 3) uint8; stitch: the stitcher's Panorama
+    (diagnostics); probabilities: (8,) over CATEGORIES; label: argmax; stamp_s: backend time.
+    """
+
+    index: int
+    pose: Pose2D
+    views: tuple[RgbdFrame, ...]
+    panorama: np.ndarray
+    stitch: object
+    probabilities: np.ndarray
+    label: str
+    stamp_s: float
+
+
+@runtime_checkable
+class Recorder(Protocol):
+    """Where the mission's results go (files in the simulator, topics on a robot)."""
+
+    def place_observed(self, place: ObservedPlace, blackboard: dict[str, object]) -> None:
+        """Called once per place after annotation, with a snapshot of the mission's state
+        (the blackboard's values by key) so that maps can be saved and the run resumed."""
+        ...
+
+    def mission_finished(self, blackboard: dict[str, object]) -> None:
+        """Called once when the tree ends the mission, with the final blackboard snapshot."""
+        ...

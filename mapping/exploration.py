@@ -6,6 +6,7 @@ Pure: the SelectFrontier and PlanPath behaviours call these and only move data a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,9 +29,14 @@ from mapping.occupancy import OccupancyGrid
 
 @dataclass(frozen=True)
 class ExplorationParams:
-    """Everything the exploration decision depends on, with the strategy by name."""
+    """Everything the exploration decision depends on, with the strategy by name.
+
+    visited_radius_m [m]: a frontier goal this close to a place already observed is not
+    chosen again — the 360° sweep there has seen all it can, and going back would repeat it.
+    """
 
     strategy: str = "utility"
+    visited_radius_m: float = 0.75
     costmap: CostmapParams = field(default_factory=CostmapParams)
     frontiers: FrontierParams = field(default_factory=FrontierParams)
     hysteresis: Hysteresis = field(default_factory=Hysteresis)
@@ -57,9 +63,11 @@ def choose_goal(
     now_s: float,
     params: ExplorationParams,
     current_goal_xy_m: tuple[float, float] | None = None,
+    visited_xy_m: tuple[tuple[float, float], ...] = (),
 ) -> GoalChoice:
-    """The next frontier to explore. Raises NoFrontierError when none is reachable or all
-    reachable ones are blacklisted (the message says which)."""
+    """The next frontier to explore, away from the places already observed (`visited_xy_m`).
+    Raises NoFrontierError when none is reachable or all reachable ones are blacklisted or
+    visited (the message says which)."""
     costmap = build_costmap_of(grid, params)
     robot_xy = (robot.x_m, robot.y_m)
     wave = cost_to_go(costmap, robot_xy)
@@ -77,8 +85,21 @@ def choose_goal(
     )
     if not scored:
         raise NoFrontierError("no reachable frontier left to explore")
-    chosen = select_goal(scored, blacklist, now_s, current_goal_xy_m, params.hysteresis)
-    return GoalChoice(chosen, scored, costmap)
+    fresh = [
+        s
+        for s in scored
+        if all(
+            math.hypot(s.frontier.goal_xy_m[0] - x, s.frontier.goal_xy_m[1] - y)
+            > params.visited_radius_m
+            for x, y in visited_xy_m
+        )
+    ]
+    if not fresh:
+        raise NoFrontierError(
+            f"no frontier left to explore ({len(scored)} scored, all at places already observed)"
+        )
+    chosen = select_goal(fresh, blacklist, now_s, current_goal_xy_m, params.hysteresis)
+    return GoalChoice(chosen, fresh, costmap)
 
 
 def plan_to(costmap: CostMap, robot: Pose2D, goal_xy_m: tuple[float, float]) -> PlannedPath:

@@ -171,7 +171,7 @@ class OccupancyGrid:
         pose: Pose2D,
         *,
         max_range_m: float | None = None,
-        no_return_clear_m: float | None = None,
+        no_return_clear_m: float | np.ndarray | None = None,
     ) -> int:
         """Integrate one scan taken with the scan frame at `pose` (map frame); returns beams used.
 
@@ -181,7 +181,9 @@ class OccupancyGrid:
         `max_range_m` [m], when given, shortens every ray to at most that length (a hit
         beyond it counts as no return), as a mapper's usable range. `no_return_clear_m` [m],
         when given, shortens rays with no return further; 0 skips them (for lasers whose
-        no-return code also means a failed reading, as the SICKs of the CARMEN logs).
+        no-return code also means a failed reading, as the SICKs of the CARMEN logs). It may
+        be one value or one per beam, shape (N,) (for a depth camera that can tell, beam by
+        beam, whether "no return" means "nothing near", see VirtualLaser.floor_seen).
         """
         ranges = np.asarray(scan.ranges, dtype=np.float64)
         if ranges.size == 0:
@@ -194,17 +196,21 @@ class OccupancyGrid:
         if not (math.isfinite(reach_m) and reach_m > 0.0):
             raise GridError(f"scan range_max {scan.range_max} must be a positive number")
 
-        clear_m = reach_m
+        clear_m = np.full(ranges.shape, reach_m)
         if no_return_clear_m is not None:
-            if not (math.isfinite(no_return_clear_m) and no_return_clear_m >= 0.0):
+            wanted = np.asarray(no_return_clear_m, dtype=np.float64)
+            if wanted.ndim == 1 and wanted.shape != ranges.shape:
+                raise GridError(
+                    f"no_return_clear_m has {wanted.size} values for a scan of {ranges.size} beams"
+                )
+            if wanted.ndim > 1 or not (np.all(np.isfinite(wanted)) and np.all(wanted >= 0.0)):
                 raise GridError(f"no_return_clear_m {no_return_clear_m} must be ≥ 0")
-            clear_m = min(reach_m, no_return_clear_m)
+            clear_m = np.minimum(clear_m, wanted)
 
         with np.errstate(invalid="ignore"):
             usable = ~np.isnan(ranges) & (ranges >= scan.range_min) & (ranges > 0.0)
             hit = usable & (ranges < reach_m) & (ranges < scan.range_max)
-            if clear_m <= 0.0:
-                usable = hit
+            usable &= hit | (clear_m > 0.0)
         if not np.any(usable):
             return 0
         length_m = np.where(hit, ranges, clear_m)[usable]

@@ -20,7 +20,7 @@ from matplotlib.patches import Patch
 from mapping.errors import MapFileError
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.rooms import room_bboxes_m
-from mapping.semantic import PlaceObservation, RoomBelief
+from mapping.semantic import PlaceObservation, RoomBelief, room_label
 from perception.categories import CATEGORIES, display_name
 
 CATEGORY_COLOURS: dict[str, tuple[int, int, int]] = {
@@ -45,17 +45,27 @@ def render_semantic_map(
     beliefs: dict[int, RoomBelief],
     path_xy_m: np.ndarray | None = None,
     dpi: int = 100,
+    categories: np.ndarray | None = None,
 ) -> np.ndarray:
     """(h, w, 3) uint8 RGB picture of the semantic map, north up, axes in metres.
 
     free, occupied: (H, W) bool; rooms: (H, W) int room ids; path_xy_m: (N, 2) [m] or None.
+    categories: (H, W) int painted category per cell (mapping.semantic.paint_categories, −1
+    none); when given it colours the cells (doorway zones included) instead of each room's
+    belief label.
     """
     base = np.full((*geometry.shape, 3), 170, dtype=np.float64)
     base[free] = 255.0
-    for rid, belief in beliefs.items():
-        colour = np.asarray(CATEGORY_COLOURS[belief.label], dtype=np.float64)
-        cells = (rooms == rid) & free
-        base[cells] = 0.45 * base[cells] + 0.55 * colour
+    if categories is None:
+        for rid, belief in beliefs.items():
+            colour = np.asarray(CATEGORY_COLOURS[belief.label], dtype=np.float64)
+            cells = (rooms == rid) & free
+            base[cells] = 0.45 * base[cells] + 0.55 * colour
+    else:
+        for k, name in enumerate(CATEGORIES):
+            cells = (categories == k) & free
+            colour = np.asarray(CATEGORY_COLOURS[name], dtype=np.float64)
+            base[cells] = 0.45 * base[cells] + 0.55 * colour
     base[occupied] = 0.0
     x0, y0 = geometry.origin_x_m, geometry.origin_y_m
     extent = (
@@ -121,7 +131,7 @@ def semantic_map_document(
             "id": rid,
             "bbox_m": [round(v, 4) for v in box],
             "area_m2": round(float((rooms == rid).sum()) * geometry.resolution_m**2, 4),
-            "label": belief.label if belief else None,
+            "label": room_label(belief) if belief else None,
             "distribution": (
                 {c: float(p) for c, p in zip(CATEGORIES, belief.distribution, strict=True)}
                 if belief

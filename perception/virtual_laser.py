@@ -177,6 +177,59 @@ class VirtualLaser:
             stamp_s=stamp_s,
         )
 
+    def floor_seen(
+        self, depth_m: np.ndarray, near_m: float = 1.6, floor_tolerance_m: float = 0.05
+    ) -> np.ndarray:
+        """(N,) bool per ray of `scan`: whether the camera sees the floor within `near_m`
+        [m] in that direction (points with |z| ≤ floor_tolerance_m).
+
+        A depth camera reads 0 both beyond its range and too close (< 0.8 m for an Xtion), so
+        a ray with no return may hide an obstacle at arm's length. Floor seen near the robot
+        in that direction rules this out: the sight line to a floor point at distance d
+        passes above the slice height only before 0.44·d, so every obstacle in the slice
+        between about half a metre and d would have hidden it.
+        """
+        p = self.params
+        d = self._checked(depth_m).reshape(-1)
+        with np.errstate(invalid="ignore"):
+            z = self._origin[2] + self._dir[2] * d
+            keep = np.flatnonzero((np.abs(z) <= floor_tolerance_m) & (d > 0.0))
+            dd = d[keep].astype(np.float64)
+            x = float(self._origin[0]) + self._dir[0, keep] * dd
+            y = float(self._origin[1]) + self._dir[1, keep] * dd
+            near = np.hypot(x, y) <= near_m
+        angle = np.arctan2(y[near], x[near])
+        inside = (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
+        index = np.floor((angle[inside] - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
+        seen = np.zeros(p.ray_count, dtype=bool)
+        seen[np.clip(index, 0, p.ray_count - 1)] = True
+        return seen
+
+    def near_blocked(self, depth_m: np.ndarray) -> np.ndarray:
+        """(N,) bool per ray of `scan`: whether something closer than range_min hides the
+        floor in that direction.
+
+        A pixel looking down whose sight line meets the floor within [range_min, range_max]
+        cannot read 0 because the scene is too far, so an invalid reading there means a
+        surface nearer than range_min (a chair seat, a door leaf seen edge-on) — exactly what
+        a camera cannot range and a robot must not drive into.
+        """
+        p = self.params
+        d = self._checked(depth_m).reshape(-1)
+        down = self._dir[2] < 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            floor_depth = -self._origin[2] / self._dir[2]  # optical depth at which z = 0
+        invalid = ~(d > 0.0) | ~np.isfinite(d)
+        suspect = np.flatnonzero(
+            invalid & down & (floor_depth >= p.range_min_m) & (floor_depth <= p.range_max_m)
+        )
+        angle = np.arctan2(self._dir[1, suspect], self._dir[0, suspect])
+        inside = (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
+        index = np.floor((angle[inside] - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
+        blocked = np.zeros(p.ray_count, dtype=bool)
+        blocked[np.clip(index, 0, p.ray_count - 1)] = True
+        return blocked
+
     def _checked(self, depth_m: np.ndarray) -> np.ndarray:
         shape = (self.intrinsics.height, self.intrinsics.width)
         if not isinstance(depth_m, np.ndarray) or depth_m.shape != shape:

@@ -207,3 +207,17 @@ def test_every_hit_cell_holds_a_beam_end(
     ends = g.geometry.world_to_cell(x + r[hits] * np.cos(a[hits]), y + r[hits] * np.sin(a[hits]))
     expected = {tuple(c) for c in ends.tolist()}
     assert {tuple(c) for c in np.argwhere(g.occupied_mask()).tolist()} == expected
+
+
+def test_no_return_clearing_per_beam() -> None:
+    grid = OccupancyGrid.fixed(GridGeometry(0.05, -5.0, -5.0, 200, 200))
+    scan = LaserScan(
+        0.0, math.pi / 2, math.pi / 2, 0.1, 3.0, np.array([np.inf, np.inf], np.float32)
+    )
+    grid.update(scan, Pose2D(0.0, 0.0, 0.0), no_return_clear_m=np.array([2.0, 0.0]))
+    east = grid.geometry.world_to_cell(1.5, 0.0)
+    north = grid.geometry.world_to_cell(0.0, 1.5)
+    assert grid.free_mask()[east[0], east[1]]
+    assert grid.unknown_mask()[north[0], north[1]]  # that beam cleared nothing
+    with pytest.raises(GridError, match="3 values for a scan of 2 beams"):
+        grid.update(scan, Pose2D(0.0, 0.0, 0.0), no_return_clear_m=np.zeros(3))

@@ -190,3 +190,25 @@ def test_real_kinect_frame_matches_a_per_pixel_reference(shared_data: Path) -> N
 def test_all_real_kinect_frames_match_the_reference(shared_data: Path) -> None:
     for depth in _tum_depths(shared_data):
         _assert_agree(*_compare(depth))
+
+
+def test_floor_seen_and_near_blocked_tell_far_from_too_close() -> None:
+
+    intr = CameraIntrinsics.from_fov(64, 48, 58.0)
+    mount = CameraMount(z_m=0.5)
+    laser = VirtualLaser(intr, mount)
+    v = np.arange(48, dtype=np.float64)[:, None] * np.ones((1, 64))
+    # An empty room: pixels below the horizon see the floor (depth = h·fy / (v − cy)),
+    # beyond 3.5 m they read 0, and so does everything above the horizon.
+    with np.errstate(divide="ignore"):
+        floor = np.where(v > intr.cy, 0.5 * intr.fy / (v - intr.cy), 0.0)
+    empty = np.where((floor >= 0.8) & (floor <= 3.5), floor, 0.0).astype(np.float32)
+    assert laser.floor_seen(empty).all()
+    assert not laser.near_blocked(empty).any()
+    # A chair seat 0.5 m ahead across the left half: it reads 0 (too close) where the floor
+    # would have been in range, so those rays are blocked, and the floor there is hidden.
+    seat = empty.copy()
+    seat[:, :32] = 0.0
+    blocked = laser.near_blocked(seat)
+    assert blocked.any() and not blocked.all()
+    assert not (laser.floor_seen(seat) & blocked).any()

@@ -1,0 +1,176 @@
+"""Exploration leaves: choose a frontier, plan to it, blacklist what failed, and the
+"no frontier left?" condition. The decisions are `mapping.exploration`'s."""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, Status
+
+from behaviours import keys
+from behaviours.robot_behaviour import RobotBehaviour
+from mapping.errors import NoFrontierError, NoPathError
+from mapping.exploration import ExplorationParams, build_costmap_of, choose_goal, plan_to
+from mapping.frontiers import Blacklist
+
+NO_FRONTIERS = "no_frontiers"
+ALL_BLACKLISTED = "all_blacklisted"
+
+
+def _blacklist(bb: py_trees.blackboard.Client) -> Blacklist:
+    if bb.exists(keys.EXPLORE_BLACKLIST):
+        return bb.get(keys.EXPLORE_BLACKLIST)
+    return Blacklist()
+
+
+class SelectFrontier(RobotBehaviour):
+    """Pick the next frontier goal with the configured strategy.
+
+    Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE, EXPLORE_BLACKLIST, MAP_SEMANTIC (the places
+    observed, never chosen again), EXPLORE_GOAL (for hysteresis); writes EXPLORE_GOAL
+    (ScoredFrontier or None) and EXPLORE_EXHAUSTED ("" while frontiers remain, else
+    "no_frontiers" or "all_blacklisted"). SUCCESS with a goal, FAILURE when none is left.
+    Instant (one tick).
+    """
+
+    def __init__(self, name: str = "Select frontier", params: ExplorationParams | None = None):
+        super().__init__(name)
+        self.params = params or ExplorationParams()
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, keys.EXPLORE_BLACKLIST, keys.MAP_SEMANTIC):
+            self.bb.register_key(key=key, access=Access.READ)
+        for key in (keys.EXPLORE_GOAL, keys.EXPLORE_EXHAUSTED):
+            self.bb.register_key(key=key, access=Access.WRITE)
+
+    def update(self) -> Status:
+        grid = self.bb.get(keys.MAP_OCCUPANCY)
+        pose = self.bb.get(keys.ROBOT_POSE)
+        previous = self.bb.get(keys.EXPLORE_GOAL) if self.bb.exists(keys.EXPLORE_GOAL) else None
+        current_xy = previous.frontier.goal_xy_m if previous is not None else None
+        semantic = self.bb.get(keys.MAP_SEMANTIC) if self.bb.exists(keys.MAP_SEMANTIC) else None
+        visited = tuple((o.pose.x_m, o.pose.y_m) for o in semantic.observations) if semantic else ()
+        try:
+            choice = choose_goal(
+                grid,
+                pose,
+                _blacklist(self.bb),
+                self.robot.clock.now_s(),
+                self.params,
+                current_xy,
+                visited,
+            )
+        except NoFrontierError as err:
+            reason = (
+                NO_FRONTIERS
+                if str(err).startswith("no reachable") or "observed" in str(err)
+                else ALL_BLACKLISTED
+            )
+            if str(err) == "no frontier left to explore":
+                reason = NO_FRONTIERS
+            self.bb.set(keys.EXPLORE_GOAL, None)
+            self.bb.set(keys.EXPLORE_EXHAUSTED, reason)
+            self.feedback_message = str(err)
+            return Status.FAILURE
+        chosen = choice.chosen
+        self.bb.set(keys.EXPLORE_GOAL, chosen)
+        self.bb.set(keys.EXPLORE_EXHAUSTED, "")
+        gx, gy = chosen.frontier.goal_xy_m
+        self.feedback_message = (
+            f"goal ({gx:.2f}, {gy:.2f}) of {len(choice.candidates)}, "
+            f"cost {chosen.path_cost_m:.1f} m, gain {chosen.gain_m2:.1f} m²"
+        )
+        return Status.SUCCESS
+
+
+class PlanPath(RobotBehaviour):
+    """A* from the robot to a target on the current map.
+
+    Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE and the target — EXPLORE_GOAL's goal, or
+    MISSION_START when `to_start`; writes EXPLORE_PATH ((N, 2) [m]). SUCCESS with a path,
+    FAILURE (NoPathError's message as feedback) when there is none. Instant.
+    """
+
+    def __init__(
+        self,
+        name: str = "Plan A* path",
+        params: ExplorationParams | None = None,
+        to_start: bool = False,
+    ):
+        super().__init__(name)
+        self.params = params or ExplorationParams()
+        self.to_start = to_start
+        self.bb = self.attach_blackboard_client(name=name)
+        target = keys.MISSION_START if to_start else keys.EXPLORE_GOAL
+        for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, target):
+            self.bb.register_key(key=key, access=Access.READ)
+        self.bb.register_key(key=keys.EXPLORE_PATH, access=Access.WRITE)
+
+    def update(self) -> Status:
+        grid = self.bb.get(keys.MAP_OCCUPANCY)
+        pose = self.bb.get(keys.ROBOT_POSE)
+        if self.to_start:
+            start = self.bb.get(keys.MISSION_START)
+            target = (start.x_m, start.y_m)
+        else:
+            target = self.bb.get(keys.EXPLORE_GOAL).frontier.goal_xy_m
+        try:
+            path = plan_to(build_costmap_of(grid, self.params), pose, target)
+        except NoPathError as err:
+            self.feedback_message = str(err)
+            return Status.FAILURE
+        self.bb.set(keys.EXPLORE_PATH, np.asarray(path.points_m))
+        self.feedback_message = f"{path.length_m:.1f} m, {len(path.points_m)} waypoints"
+        return Status.SUCCESS
+
+
+class BlacklistGoal(RobotBehaviour):
+    """Add the current goal to EXPLORE_BLACKLIST (with the backend time) and clear
+    EXPLORE_GOAL. Reads EXPLORE_GOAL; writes EXPLORE_BLACKLIST, EXPLORE_GOAL. SUCCESS."""
+
+    def __init__(self, name: str = "Blacklist goal") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in (keys.EXPLORE_GOAL, keys.EXPLORE_BLACKLIST):
+            self.bb.register_key(key=key, access=Access.WRITE)
+
+    def update(self) -> Status:
+        goal = self.bb.get(keys.EXPLORE_GOAL) if self.bb.exists(keys.EXPLORE_GOAL) else None
+        if goal is None:
+            self.feedback_message = "no goal to blacklist"
+            return Status.SUCCESS
+        xy = goal.frontier.goal_xy_m
+        self.bb.set(keys.EXPLORE_BLACKLIST, _blacklist(self.bb).add(xy, self.robot.clock.now_s()))
+        self.bb.set(keys.EXPLORE_GOAL, None)
+        self.feedback_message = f"blacklisted ({xy[0]:.2f}, {xy[1]:.2f})"
+        return Status.SUCCESS
+
+
+class NoFrontierLeft(py_trees.behaviour.Behaviour):
+    """Condition "No frontier left?": SUCCESS when the last selection found none
+    (EXPLORE_EXHAUSTED set), else FAILURE. Reads EXPLORE_EXHAUSTED."""
+
+    def __init__(self, name: str = "No frontier left?") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.EXPLORE_EXHAUSTED, access=Access.READ)
+
+    def update(self) -> Status:
+        reason = (
+            self.bb.get(keys.EXPLORE_EXHAUSTED) if self.bb.exists(keys.EXPLORE_EXHAUSTED) else ""
+        )
+        self.feedback_message = reason or "frontiers remain"
+        return Status.SUCCESS if reason else Status.FAILURE
+
+
+class GoalReached(py_trees.behaviour.Behaviour):
+    """After arriving: clear EXPLORE_GOAL (writes it), so the next choice starts afresh. SUCCESS."""
+
+    def __init__(self, name: str = "Goal reached") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.EXPLORE_GOAL, access=Access.WRITE)
+
+    def update(self) -> Status:
+        self.bb.set(keys.EXPLORE_GOAL, None)
+        self.feedback_message = "goal reached"
+        return Status.SUCCESS

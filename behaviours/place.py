@@ -1,0 +1,162 @@
+"""Place leaves: stitch the 8 views, classify the place, annotate the semantic map, record."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, Status
+
+from behaviours import keys
+from behaviours.ports import ObservedPlace, PlaceClassifierPort, Recorder
+from mapping.semantic import PlaceObservation
+from mapping.semantic_map import build_semantic_map
+from perception.errors import PerceptionError
+from perception.stitching import stitch_views
+
+
+class StitchPanorama(py_trees.behaviour.Behaviour):
+    """Stitch PLACE_VIEWS into a panorama with ORB seams (yaws from the frames' poses).
+
+    Blackboard: reads PLACE_VIEWS, PLACE_YAWS; writes PLACE_PANORAMA, PLACE_STITCH.
+    SUCCESS; FAILURE with the stitcher's message on unusable views. Instant.
+    """
+
+    def __init__(self, name: str = "Stitch", mode: str = "orb") -> None:
+        super().__init__(name)
+        self.mode = mode
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in (keys.PLACE_VIEWS, keys.PLACE_YAWS):
+            self.bb.register_key(key=key, access=Access.READ)
+        for key in (keys.PLACE_PANORAMA, keys.PLACE_STITCH):
+            self.bb.register_key(key=key, access=Access.WRITE)
+
+    def update(self) -> Status:
+        frames = self.bb.get(keys.PLACE_VIEWS)
+        yaws = self.bb.get(keys.PLACE_YAWS)
+        try:
+            pano = stitch_views([f.rgb for f in frames], frames[0].intrinsics, yaws, self.mode)  # type: ignore[arg-type]
+        except PerceptionError as err:
+            self.feedback_message = f"stitching failed: {err}"
+            return Status.FAILURE
+        self.bb.set(keys.PLACE_PANORAMA, pano.image)
+        self.bb.set(keys.PLACE_STITCH, pano)
+        self.feedback_message = (
+            f"{len(pano.seams) - pano.n_fallback}/{len(pano.seams)} seams refined"
+        )
+        return Status.SUCCESS
+
+
+class ClassifyPlace(py_trees.behaviour.Behaviour):
+    """Classify the place from its views and panorama with the classifier from setup().
+
+    Blackboard: reads PLACE_VIEWS, PLACE_PANORAMA; writes PLACE_CLASSIFICATION.
+    SUCCESS; FAILURE with the classifier's message on unusable input. Instant.
+    """
+
+    def __init__(self, name: str = "Classify") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in (keys.PLACE_VIEWS, keys.PLACE_PANORAMA):
+            self.bb.register_key(key=key, access=Access.READ)
+        self.bb.register_key(key=keys.PLACE_CLASSIFICATION, access=Access.WRITE)
+        self.classifier: PlaceClassifierPort | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        classifier = kwargs.get("classifier")
+        if not isinstance(classifier, PlaceClassifierPort):
+            raise TypeError(f"{self.name}: setup() needs classifier=..., got {classifier!r}")
+        self.classifier = classifier
+
+    def update(self) -> Status:
+        if self.classifier is None:
+            raise RuntimeError(f"behaviour {self.name!r} was ticked before setup(classifier=...)")
+        views = [f.rgb for f in self.bb.get(keys.PLACE_VIEWS)]
+        try:
+            result = self.classifier.classify(
+                views=views, panorama=self.bb.get(keys.PLACE_PANORAMA)
+            )
+        except PerceptionError as err:
+            self.feedback_message = f"classification failed: {err}"
+            return Status.FAILURE
+        self.bb.set(keys.PLACE_CLASSIFICATION, result)
+        p = float(np.max(result.probabilities))  # type: ignore[attr-defined]
+        self.feedback_message = f"{result.label} (p = {p:.2f})"  # type: ignore[attr-defined]
+        return Status.SUCCESS
+
+
+class AnnotateMap(py_trees.behaviour.Behaviour):
+    """Add the place to the semantic map and rebuild it on the current occupancy grid.
+
+    Blackboard: reads PLACE_CLASSIFICATION, PLACE_POSE, MAP_OCCUPANCY, MAP_SEMANTIC;
+    writes MAP_SEMANTIC (mapping.semantic_map.SemanticMap). SUCCESS. Instant.
+    """
+
+    def __init__(self, name: str = "Annotate map") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in (keys.PLACE_CLASSIFICATION, keys.PLACE_POSE, keys.MAP_OCCUPANCY):
+            self.bb.register_key(key=key, access=Access.READ)
+        self.bb.register_key(key=keys.MAP_SEMANTIC, access=Access.WRITE)
+
+    def update(self) -> Status:
+        result = self.bb.get(keys.PLACE_CLASSIFICATION)
+        observation = PlaceObservation(self.bb.get(keys.PLACE_POSE), result.probabilities)
+        before = (
+            self.bb.get(keys.MAP_SEMANTIC).observations if self.bb.exists(keys.MAP_SEMANTIC) else ()
+        )
+        semantic = build_semantic_map(self.bb.get(keys.MAP_OCCUPANCY), (*before, observation))
+        self.bb.set(keys.MAP_SEMANTIC, semantic)
+        self.feedback_message = (
+            f"{len(semantic.observations)} places in {len(semantic.beliefs)} of "
+            f"{int(semantic.rooms.max(initial=0))} rooms"
+        )
+        return Status.SUCCESS
+
+
+class RecordPlace(py_trees.behaviour.Behaviour):
+    """Hand the finished place and a snapshot of the blackboard to the Recorder from setup(),
+    and count it. Reads the PLACE_* keys; writes PLACE_COUNT. SUCCESS. Instant."""
+
+    def __init__(self, name: str = "Record place") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in (
+            keys.PLACE_VIEWS,
+            keys.PLACE_POSE,
+            keys.PLACE_PANORAMA,
+            keys.PLACE_STITCH,
+            keys.PLACE_CLASSIFICATION,
+        ):
+            self.bb.register_key(key=key, access=Access.READ)
+        self.bb.register_key(key=keys.PLACE_COUNT, access=Access.WRITE)
+        self.recorder: Recorder | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        recorder = kwargs.get("recorder")
+        if not isinstance(recorder, Recorder):
+            raise TypeError(f"{self.name}: setup() needs recorder=..., got {recorder!r}")
+        self.recorder = recorder
+
+    def update(self) -> Status:
+        if self.recorder is None:
+            raise RuntimeError(f"behaviour {self.name!r} was ticked before setup(recorder=...)")
+        index = self.bb.get(keys.PLACE_COUNT) if self.bb.exists(keys.PLACE_COUNT) else 0
+        frames = tuple(self.bb.get(keys.PLACE_VIEWS))
+        result = self.bb.get(keys.PLACE_CLASSIFICATION)
+        place = ObservedPlace(
+            index=index,
+            pose=self.bb.get(keys.PLACE_POSE),
+            views=frames,
+            panorama=self.bb.get(keys.PLACE_PANORAMA),
+            stitch=self.bb.get(keys.PLACE_STITCH),
+            probabilities=np.asarray(result.probabilities),
+            label=result.label,
+            stamp_s=frames[-1].stamp_s,
+        )
+        self.bb.set(keys.PLACE_COUNT, index + 1)
+        snapshot = dict(py_trees.blackboard.Blackboard.storage)
+        self.recorder.place_observed(place, snapshot)
+        self.feedback_message = f"place {index} recorded: {place.label}"
+        return Status.SUCCESS

@@ -1,0 +1,100 @@
+"""Sensing, every tick: the robot's pose, then depth → virtual scan → occupancy update."""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Access, Status
+
+from behaviours import keys
+from behaviours.robot_behaviour import RobotBehaviour
+from mapping.occupancy import OccupancyGrid, OccupancyParams
+from perception.virtual_laser import VirtualLaser, VirtualLaserParams
+
+
+class UpdatePose(RobotBehaviour):
+    """Read the pose. Writes ROBOT_POSE, appends to ROBOT_PATH (every `min_step_m`), and sets
+    MISSION_START on the first tick. Always SUCCESS."""
+
+    def __init__(self, name: str = "Pose", min_step_m: float = 0.05) -> None:
+        super().__init__(name)
+        self.min_step_m = min_step_m
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in (keys.ROBOT_POSE, keys.ROBOT_PATH, keys.MISSION_START):
+            self.bb.register_key(key=key, access=Access.WRITE)
+
+    def update(self) -> Status:
+        pose = self.robot.pose.pose_map()
+        self.bb.set(keys.ROBOT_POSE, pose)
+        if not self.bb.exists(keys.MISSION_START):
+            self.bb.set(keys.MISSION_START, pose)
+        path = self.bb.get(keys.ROBOT_PATH) if self.bb.exists(keys.ROBOT_PATH) else []
+        if not path or (pose.x_m - path[-1][0]) ** 2 + (pose.y_m - path[-1][1]) ** 2 >= (
+            self.min_step_m**2
+        ):
+            path.append((pose.x_m, pose.y_m))
+        self.bb.set(keys.ROBOT_PATH, path)
+        self.feedback_message = f"({pose.x_m:.2f}, {pose.y_m:.2f}, {pose.yaw_rad:.2f})"
+        return Status.SUCCESS
+
+
+class IntegrateDepth(RobotBehaviour):
+    """Capture a frame, turn its depth into a virtual scan, update the occupancy grid.
+
+    Blackboard: reads ROBOT_POSE and MAP_OCCUPANCY (creating a growing grid when absent);
+    writes SENSOR_FRAME, SENSOR_SCAN, MAP_OCCUPANCY. A beam with no return clears up to
+    range_max only where the camera sees the floor within `floor_near_m` in its direction
+    and nothing too close hides the floor (VirtualLaser.floor_seen, .near_blocked): an
+    Xtion also reads 0 closer than 0.8 m, and clearing then would erase what the robot
+    stands next to. `band_m` = (min_height, max_height) of the points that make the scan
+    [m]: the paper slices at 0.28 m, which misses chair seats and table edges the robot then
+    drives into, so the mission's default band spans the robot's height. `occupancy` is the
+    inverse sensor model of a new grid. Always SUCCESS.
+    """
+
+    def __init__(
+        self,
+        name: str = "Depth to map",
+        resolution_m: float = 0.05,
+        floor_near_m: float = 1.6,
+        band_m: tuple[float, float] = (0.08, 0.55),
+        occupancy: OccupancyParams | None = None,
+    ) -> None:
+        super().__init__(name)
+        self.occupancy = occupancy
+        self.resolution_m = resolution_m
+        self.floor_near_m = floor_near_m
+        self.band_m = band_m
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.ROBOT_POSE, access=Access.READ)
+        for key in (keys.SENSOR_FRAME, keys.SENSOR_SCAN, keys.MAP_OCCUPANCY):
+            self.bb.register_key(key=key, access=Access.WRITE)
+        self._laser: VirtualLaser | None = None
+
+    def update(self) -> Status:
+        frame = self.robot.camera.capture()
+        if (
+            self._laser is None
+            or self._laser.intrinsics != frame.intrinsics
+            or self._laser.mount != frame.mount
+        ):
+            params = VirtualLaserParams.for_camera(
+                frame.intrinsics,
+                frame.mount,
+                min_height_m=self.band_m[0],
+                max_height_m=self.band_m[1],
+            )
+            self._laser = VirtualLaser(frame.intrinsics, frame.mount, params)
+        scan = self._laser.scan(frame.depth_m, frame.stamp_s)
+        floor = self._laser.floor_seen(frame.depth_m, near_m=self.floor_near_m)
+        hidden = self._laser.near_blocked(frame.depth_m)
+        clear_m = np.where(floor & ~hidden, scan.range_max, 0.0)
+        if self.bb.exists(keys.MAP_OCCUPANCY):
+            grid = self.bb.get(keys.MAP_OCCUPANCY)
+        else:
+            grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
+        used = grid.update(scan, self.bb.get(keys.ROBOT_POSE), no_return_clear_m=clear_m)
+        self.bb.set(keys.SENSOR_FRAME, frame)
+        self.bb.set(keys.SENSOR_SCAN, scan)
+        self.bb.set(keys.MAP_OCCUPANCY, grid)
+        self.feedback_message = f"{used} beams integrated"
+        return Status.SUCCESS

@@ -1,0 +1,131 @@
+"""The mission's files: every place as it is finished, the maps after every place, the final
+report. Each file is written atomically (a temporary name, then a rename), so a crash or
+Ctrl-C leaves every finished place and the latest maps intact.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from behaviours import keys
+from behaviours.ports import ObservedPlace
+from mapping.map_files import save_map
+from mapping.occupancy import OccupancyGrid
+from mapping.semantic_map import SemanticMap
+from mapping.semantic_map_files import (
+    render_semantic_map,
+    save_semantic_map_json,
+    save_semantic_map_png,
+    semantic_map_document,
+)
+from perception.categories import CATEGORIES
+
+PLACES_DIR = "places"
+
+
+def write_json_atomic(path: Path, document: Any) -> None:
+    """Write `document` as indented JSON to `path` via a temporary file and a rename."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(document, indent=2))
+    os.replace(tmp, path)
+
+
+def _write_png(path: Path, image: np.ndarray) -> None:
+    ok, data = cv2.imencode(".png", image)
+    if not ok:
+        raise OSError(f"could not encode {path}")
+    path.write_bytes(data.tobytes())
+
+
+def write_place(out_dir: Path, place: ObservedPlace) -> Path:
+    """Write `places/NNN/` (views, depths in mm, panorama, place.json) and return it."""
+    final = out_dir / PLACES_DIR / f"{place.index:03d}"
+    tmp = final.with_name(final.name + ".tmp")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    for i, frame in enumerate(place.views):
+        _write_png(tmp / f"view_{i}.png", cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR))
+        depth_mm = np.clip(np.round(frame.depth_m * 1000.0), 0, 65535).astype(np.uint16)
+        _write_png(tmp / f"depth_{i}.png", depth_mm)
+    _write_png(tmp / "panorama.png", cv2.cvtColor(place.panorama, cv2.COLOR_RGB2BGR))
+    seams = getattr(place.stitch, "seams", ())
+    document = {
+        "index": place.index,
+        "pose": {"x": place.pose.x_m, "y": place.pose.y_m, "yaw": place.pose.yaw_rad},
+        "stamp_s": place.stamp_s,
+        "label": place.label,
+        "distribution": {c: float(p) for c, p in zip(CATEGORIES, place.probabilities, strict=True)},
+        "seams": [
+            {"method": s.method, "inliers": s.inliers, "dx_px": s.dx_px, "fallback": s.fallback}
+            for s in seams
+        ],
+    }
+    (tmp / "place.json").write_text(json.dumps(document, indent=2))
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    return final
+
+
+def write_maps(out_dir: Path, blackboard: dict[str, Any]) -> None:
+    """map.yaml/.pgm/.png and semantic_map.png/.json from a blackboard snapshot."""
+    grid: OccupancyGrid | None = blackboard.get(keys.MAP_OCCUPANCY)
+    if grid is None:
+        return
+    save_map(grid, out_dir / "map.yaml")
+    semantic: SemanticMap | None = blackboard.get(keys.MAP_SEMANTIC)
+    if semantic is None or semantic.geometry != grid.geometry:
+        return
+    path = np.asarray(blackboard.get(keys.ROBOT_PATH) or np.zeros((0, 2)), dtype=np.float64)
+    image = render_semantic_map(
+        grid.free_mask(),
+        grid.occupied_mask(),
+        grid.geometry,
+        semantic.rooms,
+        semantic.beliefs,
+        path_xy_m=path,
+        categories=semantic.categories,
+    )
+    save_semantic_map_png(out_dir / "semantic_map.png", image)
+    save_semantic_map_json(
+        out_dir / "semantic_map.json",
+        semantic_map_document(grid.geometry, semantic.rooms, semantic.beliefs),
+    )
+
+
+class MissionOutputs:
+    """The Recorder of a run writing into `out_dir`; logs one line per place."""
+
+    def __init__(self, out_dir: str | Path, log: logging.Logger) -> None:
+        self.out_dir = Path(out_dir)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.log = log
+        self.places: list[ObservedPlace] = []
+        self.final_blackboard: dict[str, Any] | None = None
+
+    def place_observed(self, place: ObservedPlace, blackboard: dict[str, object]) -> None:
+        write_place(self.out_dir, place)
+        write_maps(self.out_dir, dict(blackboard))
+        self.places.append(place)
+        p = float(np.max(place.probabilities))
+        self.log.info(
+            "place %03d at (%.2f, %.2f): %s (p = %.2f)",
+            place.index,
+            place.pose.x_m,
+            place.pose.y_m,
+            place.label,
+            p,
+        )
+
+    def mission_finished(self, blackboard: dict[str, object]) -> None:
+        self.final_blackboard = dict(blackboard)
+        write_maps(self.out_dir, self.final_blackboard)

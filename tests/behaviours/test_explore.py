@@ -1,0 +1,92 @@
+"""Exploration leaves on a small known map: select, plan, blacklist, and the finish condition."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import py_trees
+from fakes import FakeRobot
+from py_trees.common import Access, Status
+
+from behaviours import keys
+from behaviours.explore import BlacklistGoal, NoFrontierLeft, PlanPath, SelectFrontier
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.occupancy import OccupancyGrid
+from perception.sensors import LaserScan
+
+
+def _grid(open_east: bool) -> OccupancyGrid:
+    """A 4 m × 3 m room seen from (1, 1.5); its east wall has a gap when `open_east`."""
+    grid = OccupancyGrid.fixed(GridGeometry(0.05, -1.0, -1.0, 160, 100))
+    angles = np.linspace(-math.pi, math.pi, 720, endpoint=False)
+    for x0 in (1.0, 2.5):
+        ranges = []
+        for a in angles:
+            c, s = math.cos(a), math.sin(a)
+            tx = (4.0 - x0) / c if c > 1e-9 else ((0.0 - x0) / c if c < -1e-9 else math.inf)
+            ty = (3.0 - 1.5) / s if s > 1e-9 else ((0.0 - 1.5) / s if s < -1e-9 else math.inf)
+            t = min(tx, ty)
+            if open_east and t == tx and c > 0 and 1.0 < 1.5 + t * s < 2.0:
+                t += 1.0
+            ranges.append(t)
+        scan = LaserScan(
+            -math.pi, math.pi, angles[1] - angles[0], 0.05, 9.0, np.array(ranges, np.float32)
+        )
+        grid.update(scan, Pose2D(x0, 1.5, 0.0))
+    return grid
+
+
+def _board(grid: OccupancyGrid, pose: Pose2D) -> py_trees.blackboard.Client:
+    bb = py_trees.blackboard.Client(name="test")
+    for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, keys.EXPLORE_GOAL, keys.MISSION_START):
+        bb.register_key(key=key, access=Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, grid)
+    bb.set(keys.ROBOT_POSE, pose)
+    bb.set(keys.MISSION_START, Pose2D(1.0, 1.5, 0.0))
+    return bb
+
+
+def test_select_plan_blacklist_and_run_out() -> None:
+    robot = FakeRobot(Pose2D(1.0, 1.5, 0.0))
+    bb = _board(_grid(open_east=True), robot.pose)
+    select, plan, blacklist, left = SelectFrontier(), PlanPath(), BlacklistGoal(), NoFrontierLeft()
+    for leaf in (select, plan, blacklist):
+        leaf.setup(robot=robot.ports())
+    select.tick_once()
+    assert select.status == Status.SUCCESS and "goal (" in select.feedback_message
+    assert bb.get(keys.EXPLORE_GOAL).frontier.goal_xy_m[0] > 4.0  # through the gap
+    left.tick_once()
+    assert left.status == Status.FAILURE
+    plan.tick_once()
+    assert plan.status == Status.SUCCESS
+    path = plan.bb.get(keys.EXPLORE_PATH)
+    assert path.shape[1] == 2 and np.allclose(path[0], (1.0, 1.5), atol=0.05)
+    # Blacklisting every goal leaves none: the selection fails and says why.
+    for _ in range(20):
+        select.tick_once()
+        if select.status == Status.FAILURE:
+            break
+        blacklist.tick_once()
+        assert blacklist.feedback_message.startswith("blacklisted")
+    assert select.status == Status.FAILURE and bb.get(keys.EXPLORE_GOAL) is None
+    left.tick_once()
+    assert left.status == Status.SUCCESS and left.feedback_message == "all_blacklisted"
+
+
+def test_a_closed_room_has_no_frontier_and_an_unreachable_goal_fails_planning() -> None:
+    robot = FakeRobot(Pose2D(1.0, 1.5, 0.0))
+    _board(_grid(open_east=False), robot.pose)
+    select = SelectFrontier()
+    select.setup(robot=robot.ports())
+    select.tick_once()
+    assert select.status == Status.FAILURE
+    home = PlanPath(to_start=True)
+    home.setup(robot=robot.ports())
+    home.tick_once()
+    assert home.status == Status.SUCCESS  # the start is where the robot is
+    bb = py_trees.blackboard.Client(name="move-start")
+    bb.register_key(key=keys.MISSION_START, access=Access.WRITE)
+    bb.set(keys.MISSION_START, Pose2D(8.0, 1.5, 0.0))  # outside the room: no path
+    home.tick_once()
+    assert home.status == Status.FAILURE and "(8.00, 1.50)" in home.feedback_message

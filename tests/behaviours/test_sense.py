@@ -1,0 +1,52 @@
+"""Sensing leaves: the pose and path, and depth → virtual scan → occupancy on every tick."""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+from fakes import FakeRobot
+from py_trees.common import Access, Status
+
+from behaviours import keys
+from behaviours.sense import IntegrateDepth, UpdatePose
+from mapping.geometry import Pose2D
+from perception.sensors import CameraIntrinsics, CameraMount, RgbdFrame
+
+
+class WallCamera(FakeRobot):
+    """A level camera 0.5 m up in front of a wall 2 m ahead (depth along the optical axis)."""
+
+    def capture(self) -> RgbdFrame:
+        intr = CameraIntrinsics.from_fov(64, 48, 58.0)
+        depth = np.full((48, 64), 2.0, np.float32)
+        return RgbdFrame(np.full((48, 64, 3), 90, np.uint8), depth, intr, CameraMount(), 0.0)
+
+
+def test_pose_sets_start_and_path() -> None:
+    robot = FakeRobot(Pose2D(1.0, 2.0, 0.3))
+    leaf = UpdatePose()
+    leaf.setup(robot=robot.ports())
+    leaf.tick_once()
+    robot.pose = Pose2D(1.5, 2.0, 0.3)
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS
+    assert leaf.bb.get(keys.MISSION_START) == Pose2D(1.0, 2.0, 0.3)
+    assert leaf.bb.get(keys.ROBOT_PATH) == [(1.0, 2.0), (1.5, 2.0)]
+
+
+def test_depth_of_a_wall_marks_the_wall_and_clears_before_it() -> None:
+    robot = WallCamera()
+    writer = py_trees.blackboard.Client(name="w")
+    writer.register_key(key=keys.ROBOT_POSE, access=Access.WRITE)
+    writer.set(keys.ROBOT_POSE, Pose2D(0.0, 0.0, 0.0))
+    leaf = IntegrateDepth()
+    leaf.setup(robot=robot.ports())
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS
+    grid = leaf.bb.get(keys.MAP_OCCUPANCY)
+    g = grid.geometry
+    wall = g.world_to_cell(2.02, 0.0)
+    before = g.world_to_cell(1.0, 0.0)
+    assert grid.occupied_mask()[wall[0], wall[1]]
+    assert grid.free_mask()[before[0], before[1]]
+    assert "beams integrated" in leaf.feedback_message

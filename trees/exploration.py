@@ -1,0 +1,212 @@
+"""The mission tree of the design card: sense every tick; recover, observe the start place,
+explore one place at a time (select-frontier → plan-A*-path → drive → capture 8 views →
+stitch → classify → annotate → record), finish when no frontier is left, else idle.
+
+`create_exploration_tree` only composes; every leaf lives in `behaviours`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import py_trees
+from py_trees.common import OneShotPolicy, ParallelPolicy
+from py_trees.composites import Parallel, Selector, Sequence
+from py_trees.decorators import FailureIsSuccess, OneShot, SuccessIsFailure, SuccessIsRunning
+
+from behaviours.capture import CaptureViews
+from behaviours.drive import DrivePath
+from behaviours.explore import (
+    BlacklistGoal,
+    GoalReached,
+    NoFrontierLeft,
+    PlanPath,
+    SelectFrontier,
+)
+from behaviours.finish import ClearFailure, FinishMission, IsFirstPlace
+from behaviours.place import AnnotateMap, ClassifyPlace, RecordPlace, StitchPanorama
+from behaviours.recovery import NeedsRecovery, back_up, spin, wait
+from behaviours.sense import IntegrateDepth, UpdatePose
+from mapping.costmap import CostmapParams
+from mapping.exploration import ExplorationParams
+from mapping.occupancy import OccupancyParams
+from motion.path_follower import FollowerParams
+from motion.rotation import RotationParams
+from motion.stuck import StuckParams
+
+
+@dataclass(frozen=True)
+class RecoveryParams:
+    """Back up `back_up_m` [m], spin `spin_rad` [rad], wait `wait_s` [s]."""
+
+    back_up_m: float = 0.2
+    spin_rad: float = 1.2
+    wait_s: float = 1.0
+
+
+MISSION_OCCUPANCY = OccupancyParams(log_odds_hit=2.0, log_odds_free=-0.25)
+"""A pass clears far less than a hit marks: at 10 Hz, rays grazing a thin obstacle (a door
+leaf seen edge-on) would otherwise erase it between two sightings. One pass still makes a
+new cell free (p = 0.44); a cell hit once needs nine passes."""
+
+
+MISSION_EXPLORATION = ExplorationParams(
+    costmap=CostmapParams(inflation_margin_m=0.10, wall_cost_scale=2.0, wall_cost_decay_m=0.3)
+)
+"""0.10 m beyond the robot's radius absorbs a one-cell error in the map (a surface exactly on a
+cell boundary lands in the cell in front of it) plus pure pursuit's corner cutting; the wall
+cost keeps paths in the middle of corridors and doors."""
+
+
+@dataclass(frozen=True)
+class TreeParams:
+    """Every parameter of the mission tree's leaves."""
+
+    exploration: ExplorationParams = MISSION_EXPLORATION
+    follower: FollowerParams = field(default_factory=FollowerParams)
+    stuck: StuckParams = field(default_factory=StuckParams)
+    rotation: RotationParams = field(default_factory=RotationParams)
+    recovery: RecoveryParams = field(default_factory=RecoveryParams)
+    resolution_m: float = 0.05
+    floor_near_m: float = 1.6
+    laser_band_m: tuple[float, float] = (0.08, 0.55)
+    occupancy: OccupancyParams = MISSION_OCCUPANCY
+    settle_s: float = 0.2
+    stitch_mode: str = "orb"
+
+
+def create_observe_place(params: TreeParams, name: str) -> py_trees.behaviour.Behaviour:
+    """Capture 8 views → stitch → classify → annotate the map → record the place."""
+    return Sequence(
+        name,
+        memory=True,
+        children=[
+            CaptureViews(rotation=params.rotation, settle_s=params.settle_s),
+            StitchPanorama(mode=params.stitch_mode),
+            ClassifyPlace(),
+            AnnotateMap(),
+            RecordPlace(),
+        ],
+    )
+
+
+def create_recovery(params: TreeParams) -> py_trees.behaviour.Behaviour:
+    """Bumped or stuck? → back up → spin → wait → clear the failure."""
+    r = params.recovery
+    return Sequence(
+        "Recover",
+        memory=True,
+        children=[
+            NeedsRecovery(),
+            back_up(r.back_up_m),
+            spin(r.spin_rad),
+            wait(r.wait_s),
+            ClearFailure(),
+        ],
+    )
+
+
+def create_explore_one_place(params: TreeParams) -> py_trees.behaviour.Behaviour:
+    """Select a frontier, plan to it (or blacklist it), drive there (or blacklist it), observe."""
+    plan = Selector(
+        "Plan or blacklist",
+        memory=False,
+        children=[
+            PlanPath(params=params.exploration),
+            SuccessIsFailure("No path", BlacklistGoal(name="Blacklist unreachable")),
+        ],
+    )
+    drive = Selector(
+        "Drive or blacklist",
+        memory=False,
+        children=[
+            DrivePath(params=params.follower, stuck=params.stuck),
+            SuccessIsFailure("Drive failed", BlacklistGoal(name="Blacklist undrivable")),
+        ],
+    )
+    return Sequence(
+        "Explore one place",
+        memory=True,
+        children=[
+            SelectFrontier(params=params.exploration),
+            plan,
+            drive,
+            GoalReached(),
+            create_observe_place(params, "Observe place"),
+        ],
+    )
+
+
+def create_finish(params: TreeParams) -> py_trees.behaviour.Behaviour:
+    """No frontier left? → return to the start (best effort) → save the outputs."""
+    go_home = Sequence(
+        "Return to start",
+        memory=True,
+        children=[
+            PlanPath(name="Plan to start", params=params.exploration, to_start=True),
+            DrivePath(name="Drive to start", params=params.follower, stuck=params.stuck),
+        ],
+    )
+    return Sequence(
+        "Finish",
+        memory=True,
+        children=[NoFrontierLeft(), FailureIsSuccess("Best effort", go_home), FinishMission()],
+    )
+
+
+def compose_mission(
+    sense: py_trees.behaviour.Behaviour,
+    recover: py_trees.behaviour.Behaviour,
+    observe_start: py_trees.behaviour.Behaviour,
+    explore: py_trees.behaviour.Behaviour,
+    finish: py_trees.behaviour.Behaviour,
+) -> py_trees.behaviour.Behaviour:
+    """The mission's skeleton around its five parts: sense on every tick, beside the tasks in
+    priority order — recover, observe the start place once, explore the next place, finish —
+    and idle. Only `finish` succeeding ends the mission."""
+    start = SuccessIsFailure(
+        "Then explore", OneShot("Once", observe_start, policy=OneShotPolicy.ON_COMPLETION)
+    )
+    tasks = Selector(
+        "Tasks",
+        memory=False,
+        children=[
+            SuccessIsRunning("Then go on", recover),
+            start,
+            SuccessIsRunning("Next place", explore),
+            finish,
+            py_trees.behaviours.Running("Idle"),
+        ],
+    )
+    return Parallel(
+        "Mission",
+        policy=ParallelPolicy.SuccessOnSelected([tasks], synchronise=False),
+        children=[sense, tasks],
+    )
+
+
+def create_exploration_tree(params: TreeParams | None = None) -> py_trees.behaviour.Behaviour:
+    """The whole mission tree. Set it up with `BehaviourTree(root).setup(robot=RobotPorts,
+    classifier=..., recorder=...)` before ticking; it succeeds once the mission is finished."""
+    p = params or TreeParams()
+    sense = Sequence(
+        "Sense",
+        memory=False,
+        children=[
+            UpdatePose(),
+            IntegrateDepth(
+                resolution_m=p.resolution_m,
+                floor_near_m=p.floor_near_m,
+                band_m=p.laser_band_m,
+                occupancy=p.occupancy,
+            ),
+        ],
+    )
+    observe_start = Sequence(
+        "Observe start place",
+        memory=True,
+        children=[IsFirstPlace(), create_observe_place(p, "Observe start")],
+    )
+    return compose_mission(
+        sense, create_recovery(p), observe_start, create_explore_one_place(p), create_finish(p)
+    )
