@@ -79,7 +79,6 @@ def test_shared_plans_without_furniture(shared_data: Path) -> None:
     assert p >= 0.85 and r >= 0.85, (p, r)
 
 
-@pytest.mark.slow
 def test_shared_plans_with_furniture(shared_data: Path) -> None:
     p, r = _scores(shared_data / "floorplans", "_furnitures")
     assert p >= 0.75 and r >= 0.75, (p, r)

@@ -21,7 +21,6 @@ def test_map_log_writes_a_loadable_map(shared_data: Path, tmp_path: Path, capsys
     assert "292 scans" in capsys.readouterr().out
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", ["aces", "csail", "freiburg-079", "freiburg-101", "intel"])
 def test_every_shared_log_maps(shared_data: Path, tmp_path: Path, name: str) -> None:
     log = shared_data / "laser_logs" / f"{name}-corrected.log.gz"

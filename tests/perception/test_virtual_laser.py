@@ -186,7 +186,6 @@ def test_real_kinect_frame_matches_a_per_pixel_reference(shared_data: Path) -> N
     _assert_agree(*_compare(depth))
 
 
-@pytest.mark.slow
 def test_all_real_kinect_frames_match_the_reference(shared_data: Path) -> None:
     for depth in _tum_depths(shared_data):
         _assert_agree(*_compare(depth))

@@ -48,7 +48,6 @@ def _truth_regions(gt_file: Path) -> set[frozenset[int]]:
     return regions
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", BUILDINGS)
 def test_rooms_equal_the_ground_truth_regions(shared_data: Path, name: str) -> None:
     plan = shared_data / "floorplans" / f"{name}.png"
