@@ -44,10 +44,10 @@ class RecoveryParams:
     wait_s: float = 1.0
 
 
-MISSION_OCCUPANCY = OccupancyParams(log_odds_hit=2.0, log_odds_free=-0.25)
-"""A pass clears far less than a hit marks: at 10 Hz, rays grazing a thin obstacle (a door
-leaf seen edge-on) would otherwise erase it between two sightings. One pass still makes a
-new cell free (p = 0.44); a cell hit once needs nine passes."""
+MISSION_OCCUPANCY = OccupancyParams(log_odds_hit=2.0, log_odds_free=-0.12)
+"""A pass clears far less than a hit marks: at 10 Hz, rays grazing a thin obstacle (a table
+leg, a door leaf seen edge-on) would otherwise erase it between two sightings. Two passes
+make a new cell free (p = 0.44); a cell hit once needs eighteen."""
 
 
 MISSION_EXPLORATION = ExplorationParams(
