@@ -1055,7 +1055,7 @@ class _Furnisher:
             j = k
             while j < n and solid[j]:
                 j += 1
-            if (j - k) * step >= min_m:
+            if (j - k) * step - 0.04 >= min_m:  # the run as returned, 2 cm in at each end
                 runs.append((k * step + 0.02, j * step - 0.02))
             k = j
         return runs

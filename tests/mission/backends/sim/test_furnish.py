@@ -4,6 +4,7 @@ shares the same wall detail (so none is told by it)."""
 from __future__ import annotations
 
 from collections import Counter
+from pathlib import Path
 
 import pytest
 
@@ -11,6 +12,7 @@ from mission.backends.sim.generator import generate_office
 from mission.backends.sim.materials import FURNITURE_MATERIALS
 from mission.backends.sim.rasterise import rasterise_primitives
 from mission.backends.sim.world import ROBOT_HEIGHT_M, World
+from mission.backends.sim.worldspec import load_world
 
 SEEDS = (0, 1, 2, 3)
 
@@ -102,3 +104,10 @@ def test_wall_pieces_keep_doors_clear(worlds: dict[int, World]) -> None:
         for door in world.doors:
             row, col = world.geometry.world_to_cell(door.x_m, door.y_m)
             assert world.reachable_free[row, col], f"{world.name}: door at {door.x_m, door.y_m}"
+
+
+@pytest.mark.parametrize(("plan", "seed"), [("Freiburg79_scan", 1501), ("lab_c_scan", 1500)])
+def test_wall_detail_fits_short_wall_runs(shared_data: Path, plan: str, seed: int) -> None:
+    """These seeds once drew an extinguisher position from an empty interval."""
+    world = load_world(f"floorplan:{shared_data / 'floorplans' / plan}.png", seed)
+    assert len(world.rooms) > 10 and len(world.furniture) > 100
