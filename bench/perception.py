@@ -1,6 +1,7 @@
 """Benchmark of perception: panorama stitching against OpenCV's cv2.Stitcher, side by side.
 
-    python bench/perception.py [--panoramas 40] [--sim-places 12] [--prior-noise-deg 1.5]
+    python -m bench.perception [--panoramas 40] [--sim-places 12] [--prior-noise-deg 1.5]
+                               [--classify-places 20] [--model M]
 
 For each panorama it times our ORB stitcher (and its `known` mode) and cv2.Stitcher in
 PANORAMA mode on the same 8 views at 320×240, and counts the panoramas whose every seam lies
@@ -8,6 +9,10 @@ within 2 px of the true offset. Data: views cut from synthetic 360° strips (tru
 and — when the simulator is installed — captures made with `semantic-explorer sim capture`
 in a temporary folder (truth: the yaws in capture.json). Our stitcher gets the true yaws
 plus a uniform error of ±prior-noise-deg per view as its prior, as odometry would give.
+
+Then it times classifying one place (its 8 views, preprocessing included) with the shipped
+model (or --model) in torch and in onnxruntime side by side, on the simulator captures (or the
+synthetic views when the simulator is missing), with --threads threads.
 """
 
 from __future__ import annotations
@@ -276,6 +281,45 @@ def bench(places: list[Place], label: str, noise_deg: float, rng: np.random.Gene
     print(f"  cv2.Stitcher / ours (orb) median time: {ratio:.1f}x")
 
 
+def bench_classify(places: list[Place], model: Path, threads: int, repeats: int) -> None:
+    """Per-place classify time [ms] in torch and onnxruntime, and whether they agree."""
+    import torch
+
+    from perception.classifier.classifier import PlaceClassifier
+
+    if not places:
+        return
+    torch.set_num_threads(threads)
+    runtimes = {
+        name: PlaceClassifier(model, runtime=name, threads=threads) for name in ("torch", "onnx")
+    }
+    times: dict[str, list[float]] = {name: [] for name in runtimes}
+    labels: dict[str, list[str]] = {name: [] for name in runtimes}
+    for clf in runtimes.values():
+        clf.classify(views=places[0].views)  # warm-up: allocations, ONNX graph optimisation
+    for _ in range(repeats):
+        for place in places:
+            for name, clf in runtimes.items():
+                start = time.perf_counter()
+                result = clf.classify(views=place.views)
+                times[name].append(time.perf_counter() - start)
+                labels[name].append(result.label)
+    agree = sum(a == b for a, b in zip(labels["torch"], labels["onnx"], strict=True))
+    size = places[0].intrinsics
+    print(
+        f"\nclassify one place: {len(places)} places x {repeats}, 8 views at "
+        f"{size.width}x{size.height}, {threads} threads, model {model.name}; target <= 80 ms"
+    )
+    print(f"  {'runtime':<22} {'ms med':>8} {'ms p90':>8}")
+    for name in runtimes:
+        ms = sorted(1000.0 * t for t in times[name])
+        print(f"  {name:<22} {statistics.median(ms):8.1f} {ms[int(0.9 * (len(ms) - 1))]:8.1f}")
+    ratio = statistics.median(times["torch"]) / statistics.median(times["onnx"])
+    print(
+        f"  torch / onnxruntime median time: {ratio:.2f}x; same label {agree}/{len(labels['onnx'])}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--panoramas", type=int, default=40, help="synthetic panoramas")
@@ -283,6 +327,9 @@ def main() -> None:
     parser.add_argument("--prior-noise-deg", type=float, default=1.5)
     parser.add_argument("--threads", type=int, default=2, help="OpenCV threads")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--classify-places", type=int, default=20, help="places to classify")
+    parser.add_argument("--classify-repeats", type=int, default=2)
+    parser.add_argument("--model", type=Path, help="classifier (default: the shipped model)")
     args = parser.parse_args()
     cv2.setNumThreads(args.threads)
     rng = np.random.default_rng(args.seed)
@@ -290,14 +337,27 @@ def main() -> None:
         f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads; target: every seam within "
         f"{TOLERANCE_PX:g} px in >= 98 % of panoramas, <= 60 ms per panorama"
     )
-    bench(
-        synthetic_places(args.panoramas, args.seed), "synthetic strips", args.prior_noise_deg, rng
-    )
+    synthetic = synthetic_places(args.panoramas, args.seed)
+    bench(synthetic, "synthetic strips", args.prior_noise_deg, rng)
     with tempfile.TemporaryDirectory(prefix="bench_stitch_") as tmp:
-        places = sim_places(args.sim_places, Path(tmp))
+        places = sim_places(max(args.sim_places, args.classify_places), Path(tmp))
         if args.sim_places > 0 and not places:
             print("\nsimulator: not available (no `semantic-explorer sim capture`), skipped")
-        bench(places, "simulator captures (office worlds, room centres)", args.prior_noise_deg, rng)
+        bench(
+            places[: args.sim_places],
+            "simulator captures (office worlds, room centres)",
+            args.prior_noise_deg,
+            rng,
+        )
+    if args.classify_places > 0:
+        from perception.classifier.shipped_model import shipped_model_path
+
+        chosen = (places or synthetic)[: args.classify_places]
+        with tempfile.TemporaryDirectory(prefix="bench_classify_") as tmp:
+            # a copy, so that the ONNX export made on first use lands in the temporary folder
+            model = Path(tmp) / (args.model or shipped_model_path()).name
+            shutil.copyfile(args.model or shipped_model_path(), model)
+            bench_classify(chosen, model, args.threads, args.classify_repeats)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,16 @@ import sys
 from collections.abc import Sequence
 
 from mapping.errors import MappingError
-from mission.commands import map_log_cmd, segment_cmd, sim_cmd
+from mission.commands import (
+    classify_cmd,
+    dataset_cmd,
+    evaluate_cmd,
+    map_log_cmd,
+    segment_cmd,
+    sim_cmd,
+    train_cmd,
+    tree_cmd,
+)
 from mission.errors import MissionError
 from perception.errors import PerceptionError
 
@@ -16,7 +25,16 @@ EXIT_OK = 0
 EXIT_ERROR = 1
 EXIT_USAGE = 2
 
-_COMMANDS = (sim_cmd, map_log_cmd, segment_cmd)
+_COMMANDS = (
+    sim_cmd,
+    map_log_cmd,
+    segment_cmd,
+    dataset_cmd,
+    train_cmd,
+    classify_cmd,
+    evaluate_cmd,
+    tree_cmd,
+)
 _KNOWN_ERRORS = (MissionError, MappingError, PerceptionError, OSError)
 
 

@@ -1,0 +1,202 @@
+"""`semantic-explorer train --data DIR --arch A --input M --out MODEL`: train a place classifier.
+
+Frozen pretrained backbones (efficientnet_lite0, mobilenet_v2) train only the 8-way head, on
+backbone features cached in DIR/cache (augmented copies included) and save the head alone;
+`alexnet` (from scratch) and `--fine-tune` train every weight from the images.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from perception.errors import ClassifierError
+
+if TYPE_CHECKING:
+    import torch
+
+    from perception.classifier.backbones import PlaceNet, Preprocessing
+    from perception.classifier.dataset import PlaceRecord
+    from perception.classifier.solver import SolverConfig
+    from perception.classifier.training import TrainingCurves
+
+ARCH_CHOICES = ("alexnet", "efficientnet_lite0", "mobilenet_v2")
+
+
+def solver_path(name: str) -> Path:
+    """A solver YAML shipped in perception/classifier/solvers/ ('paper' or 'head')."""
+    return Path(str(resources.files("perception.classifier") / "solvers" / f"{name}.yaml"))
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the `train` command."""
+    t = subparsers.add_parser(
+        "train",
+        help="train a place classifier on a data set (writes MODEL and MODEL's curves PNG)",
+        description="Writes MODEL (safetensors) and <MODEL stem>_curves.png beside it.",
+    )
+    t.add_argument("--data", required=True, help="data-set folder with manifest.jsonl")
+    t.add_argument("--arch", required=True, choices=ARCH_CHOICES)
+    t.add_argument("--input", required=True, choices=("views", "panorama"), dest="input_mode")
+    t.add_argument("--out", required=True, help="model file to write (.safetensors)")
+    t.add_argument(
+        "--solver",
+        help="solver YAML (default: solvers/head.yaml for a frozen backbone, paper.yaml else)",
+    )
+    t.add_argument("--fine-tune", action="store_true", help="train every weight of a backbone")
+    t.add_argument(
+        "--val-fraction",
+        type=float,
+        default=0.2,
+        help="fraction of each category's places held out for the test curve (0.2; 0 = none)",
+    )
+    t.add_argument(
+        "--augment", type=int, default=2, help="augmented copies per image for cached features (2)"
+    )
+    t.add_argument("--seed", type=int, default=0, help="seed of the split and of training (0)")
+    t.set_defaults(func=_run)
+
+
+def split_places(
+    labels: np.ndarray, val_fraction: float, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """(train_idx, val_idx): per category round(fraction · n) random places for validation,
+    at least one place always left for training."""
+    if not 0.0 <= val_fraction < 1.0:
+        raise ClassifierError(f"--val-fraction {val_fraction} must be in [0, 1)")
+    train, val = [], []
+    for c in np.unique(labels):
+        idx = rng.permutation(np.flatnonzero(labels == c))
+        k = min(int(round(val_fraction * idx.size)), idx.size - 1)
+        val.append(idx[:k])
+        train.append(idx[k:])
+    return np.sort(np.concatenate(train)), np.sort(np.concatenate(val))
+
+
+def curves_path(model: Path) -> Path:
+    """Where the training curves of `model` go: <stem>_curves.png beside it."""
+    return model.with_name(model.stem + "_curves.png")
+
+
+def _run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from perception.categories import CATEGORIES
+    from perception.classifier.backbones import ARCHITECTURES, PlaceNet
+    from perception.classifier.checkpoint import ModelInfo, save_checkpoint
+    from perception.classifier.dataset import load_manifest
+    from perception.classifier.solver import SolverConfig
+    from perception.classifier.training import plot_curves
+
+    out = Path(args.out)
+    if out.suffix != ".safetensors":
+        raise ClassifierError(f"--out {str(out)!r} must end in .safetensors")
+    if args.augment < 0:
+        raise ClassifierError(f"--augment {args.augment} must be >= 0")
+    records = load_manifest(args.data)
+    labels = np.array([r.label for r in records])
+    rng = np.random.default_rng(args.seed)
+    train_idx, val_idx = split_places(labels, args.val_fraction, rng)
+    frozen = args.arch != "alexnet" and not args.fine_tune
+    solver = SolverConfig.from_yaml(args.solver or solver_path("head" if frozen else "paper"))
+    prep = ARCHITECTURES[args.arch]
+    net = PlaceNet(args.arch, len(CATEGORIES), pretrained=args.arch != "alexnet")
+    if frozen:
+        from perception.classifier.feature_cache import (
+            fit_head,
+            fused_log_probabilities,
+            place_features,
+        )
+
+        with tqdm(total=len(records), desc="features", unit="place", file=sys.stderr) as bar:
+            feats = place_features(
+                records,
+                args.arch,
+                args.input_mode,
+                Path(args.data) / "cache",
+                backbone=net.backbone,
+                copies=args.augment,
+                seed=args.seed,
+                progress=lambda done, total: bar.update(done - bar.n),
+            )
+        val_feats, val_true = feats[0, val_idx], labels[val_idx]
+
+        def evaluate_head(head: torch.nn.Module) -> float:
+            pred = fused_log_probabilities(head, val_feats).argmax(axis=1)
+            return float((pred == val_true).mean())
+
+        with tqdm(total=solver.max_iter, desc="train head", unit="it", file=sys.stderr) as bar:
+            head, curves = fit_head(
+                feats[:, train_idx],
+                labels[train_idx],
+                solver,
+                rng,
+                evaluate=evaluate_head if val_idx.size else None,
+                progress=lambda done, total: bar.update(done - bar.n),
+            )
+        net.head.load_state_dict(head.state_dict())
+    else:
+        curves = _train_full(net, records, labels, train_idx, val_idx, args, solver, prep, rng)
+    info = ModelInfo(args.arch, args.input_mode, CATEGORIES, prep, head_only=frozen)
+    save_checkpoint(net, info, out)
+    plot_curves(curves, str(curves_path(out)), title=f"{args.arch} ({args.input_mode})")
+    val = (
+        f"validation accuracy {100 * curves.test_accuracy[-1]:.1f} % on {val_idx.size} places"
+        if curves.test_accuracy
+        else "no validation places"
+    )
+    print(f"{out}: {args.arch} {args.input_mode}, {train_idx.size} training places, {val}")
+    return 0
+
+
+def _train_full(
+    net: PlaceNet,
+    records: list[PlaceRecord],
+    labels: np.ndarray,
+    train_idx: np.ndarray,
+    val_idx: np.ndarray,
+    args: argparse.Namespace,
+    solver: SolverConfig,
+    prep: Preprocessing,
+    rng: np.random.Generator,
+) -> TrainingCurves:
+    """Every weight trained from the images (each batch freshly augmented)."""
+    import torch
+    from tqdm import tqdm
+
+    from perception.classifier.dataset import read_rgb
+    from perception.classifier.feature_cache import place_images
+    from perception.classifier.preprocess import to_batch
+    from perception.classifier.training import train_network
+
+    images, image_labels = [], []
+    for i in train_idx:
+        for path in place_images(records[i], args.input_mode):
+            images.append(read_rgb(path))
+            image_labels.append(labels[i])
+    val_images = [[read_rgb(p) for p in place_images(records[i], args.input_mode)] for i in val_idx]
+
+    def evaluate_net(model: torch.nn.Module) -> float:
+        correct = 0
+        with torch.inference_mode():
+            for place, true in zip(val_images, labels[val_idx], strict=True):
+                log_p = torch.log_softmax(model(to_batch(place, prep)).double(), dim=1)
+                correct += int(log_p.mean(dim=0).argmax()) == int(true)
+        return correct / max(len(val_images), 1)
+
+    with tqdm(total=solver.max_iter, desc="train", unit="it", file=sys.stderr) as bar:
+        return train_network(
+            net,
+            images,
+            np.array(image_labels),
+            prep,
+            solver,
+            rng,
+            evaluate=evaluate_net if val_idx.size else None,
+            progress=lambda done, total: bar.update(done - bar.n),
+        )

@@ -1,0 +1,147 @@
+"""Frozen-backbone features of a data set's places, computed once and cached beside it.
+
+The cache file `<cache_dir>/<arch>_<mode>[_aug<copies>s<seed>].npy` holds (1 + copies, P, V, D)
+float32 features (copy 0 unaugmented; V = 8 views or 1 panorama per place) and a `.json`
+key: the images' paths, sizes and modification times, the architecture and the augmentation.
+Any change to the images or the request recomputes it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from perception.categories import CATEGORIES
+from perception.classifier.backbones import ARCHITECTURES, Backbone
+from perception.classifier.dataset import PlaceRecord, read_rgb
+from perception.classifier.solver import SolverConfig
+from perception.classifier.training import (
+    TrainingCurves,
+    augmented_copies,
+    extract_features,
+    train_head,
+)
+from perception.errors import ClassifierError
+
+Progress = Callable[[int, int], None]
+INPUT_MODES = ("views", "panorama")
+
+
+def place_images(record: PlaceRecord, mode: str) -> tuple[Path, ...]:
+    """The image files a model of input `mode` sees of one place: its 8 views or its panorama."""
+    if mode == "views":
+        return record.views
+    if mode == "panorama":
+        return (record.panorama,)
+    raise ClassifierError(f"unknown input mode {mode!r}; expected one of {', '.join(INPUT_MODES)}")
+
+
+def cache_key(records: Sequence[PlaceRecord], arch: str, mode: str, copies: int, seed: int) -> str:
+    """sha256 of what the features depend on."""
+    files = []
+    for record in records:
+        for path in place_images(record, mode):
+            st = path.stat()
+            files.append([str(path), st.st_size, st.st_mtime_ns])
+    doc = {"arch": arch, "mode": mode, "copies": copies, "seed": seed, "files": files}
+    return hashlib.sha256(json.dumps(doc).encode()).hexdigest()
+
+
+def place_features(
+    records: Sequence[PlaceRecord],
+    arch: str,
+    mode: str,
+    cache_dir: str | Path | None,
+    backbone: Backbone | None = None,
+    copies: int = 0,
+    seed: int = 0,
+    progress: Progress | None = None,
+) -> np.ndarray:
+    """(1 + copies, P, V, D) float32 frozen-backbone features of P places, from the cache when
+    it is current, else computed (the pretrained backbone of `arch` unless one is given) and
+    stored. Copy k ≥ 1 is augmented with a Generator seeded by (seed, place number, k)."""
+    if arch not in ARCHITECTURES:
+        raise ClassifierError(f"unknown architecture {arch!r}")
+    if copies < 0:
+        raise ClassifierError(f"augmented copies {copies} must be >= 0")
+    name = f"{arch}_{mode}" + (f"_aug{copies}s{seed}" if copies else "")
+    key = cache_key(records, arch, mode, copies, seed)
+    if cache_dir is not None:
+        npy, meta = Path(cache_dir) / f"{name}.npy", Path(cache_dir) / f"{name}.json"
+        if npy.is_file() and meta.is_file():
+            try:
+                stored = json.loads(meta.read_text()).get("key")
+            except json.JSONDecodeError:
+                stored = None
+            if stored == key:
+                return np.load(npy)
+    if backbone is None:
+        backbone = Backbone(arch, pretrained=True)
+    prep = ARCHITECTURES[arch]
+    n_views = len(place_images(records[0], mode))
+    out = np.empty((1 + copies, len(records), n_views, backbone.feature_dim), dtype=np.float32)
+    for p, record in enumerate(records):
+        paths = place_images(record, mode)
+        if len(paths) != n_views:
+            raise ClassifierError(f"place {record.place_id} has {len(paths)} images, not {n_views}")
+        images = [read_rgb(path) for path in paths]
+        rng = np.random.default_rng([seed, p])
+        batch = augmented_copies(images, copies, rng)
+        feats = extract_features(backbone, batch, prep, batch_size=len(batch))
+        out[:, p] = feats.reshape(1 + copies, n_views, -1)
+        if progress:
+            progress(p + 1, len(records))
+    if cache_dir is not None:
+        Path(cache_dir).mkdir(parents=True, exist_ok=True)
+        tmp = npy.with_name(npy.name + ".tmp.npy")
+        np.save(tmp, out)
+        os.replace(tmp, npy)
+        meta.write_text(json.dumps({"key": key, "shape": list(out.shape)}) + "\n")
+    return out
+
+
+def fused_log_probabilities(head: torch.nn.Module, features: np.ndarray) -> np.ndarray:
+    """(P, 8) float64 place log-probabilities of (P, V, D) features: each of the V images
+    through `head`, fused by the mean of their log-probabilities (as `PlaceClassifier`)."""
+    p, v, d = features.shape
+    with torch.inference_mode():
+        logits = head(torch.from_numpy(np.ascontiguousarray(features.reshape(p * v, d))))
+        log_p = torch.log_softmax(logits.double(), dim=1).numpy()
+    return log_p.reshape(p, v, -1).mean(axis=1)
+
+
+def fit_head(
+    features: np.ndarray,
+    labels: np.ndarray,
+    solver: SolverConfig,
+    rng: np.random.Generator,
+    evaluate: Callable[[torch.nn.Module], float] | None = None,
+    progress: Progress | None = None,
+) -> tuple[torch.nn.Linear, TrainingCurves]:
+    """A fresh 8-way linear head trained on (C, P, V, D) features of P places labelled (P,):
+    every copy and view of a place is one sample with the place's label."""
+    c, p, v, d = features.shape
+    labels = np.asarray(labels)
+    if labels.shape != (p,):
+        raise ClassifierError(f"{labels.shape} labels for {p} places")
+    head = torch.nn.Linear(d, len(CATEGORIES))
+    with torch.no_grad():  # initialised from `rng`, not torch's global generator
+        head.weight.copy_(torch.from_numpy(rng.normal(0.0, 0.01, (len(CATEGORIES), d))))
+        head.bias.zero_()
+    x = features.reshape(c * p * v, d)
+    y = np.broadcast_to(labels[None, :, None], (c, p, v)).reshape(-1)
+    threads = torch.get_num_threads()
+    # A 1280×8 layer gains nothing from threads, and on a loaded machine their spin-waits
+    # made it 300 times slower.
+    torch.set_num_threads(1)
+    try:
+        curves = train_head(head, x, y, solver, rng, evaluate=evaluate, progress=progress)
+    finally:
+        torch.set_num_threads(threads)
+    return head, curves

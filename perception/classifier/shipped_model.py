@@ -1,0 +1,14 @@
+"""Where the place classifier shipped in the package lives (the default of `classify`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+SHIPPED_MODEL_NAME = "place_classifier.safetensors"
+"""File name of the shipped model inside perception/classifier/shipped/."""
+
+
+def shipped_model_path() -> Path:
+    """Path of the shipped model: an 8-way head on the frozen ImageNet EfficientNet-Lite0,
+    `views` input (README, "Place classifier", says how it was trained)."""
+    return Path(__file__).resolve().parent / "shipped" / SHIPPED_MODEL_NAME

@@ -1,0 +1,110 @@
+"""`train`: a frozen backbone's head on cached features, or every weight; writes a checkpoint
+that loads, and its curves; bad input gives one line."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from _place_set import tiny_model, tiny_place_set
+
+from mission.cli import main
+from mission.commands.train_cmd import curves_path, split_places
+from perception.categories import CATEGORIES
+from perception.classifier.checkpoint import load_checkpoint
+
+
+def test_head_on_frozen_features_writes_a_small_loadable_checkpoint() -> None:
+    model = tiny_model()
+    net, info = load_checkpoint(model)
+    assert info.arch == "efficientnet_lite0" and info.input_mode == "views"
+    assert info.head_only and info.classes == CATEGORIES
+    assert model.stat().st_size < 100_000  # the head alone
+    assert curves_path(model).is_file() and curves_path(model).stat().st_size > 5_000
+    # the features were cached once for the data set
+    cache = tiny_place_set() / "cache"
+    assert any(cache.glob("efficientnet_lite0_views*.npy"))
+
+
+def test_split_keeps_every_category_in_training() -> None:
+    import numpy as np
+
+    labels = np.repeat(np.arange(8), 3)
+    train, val = split_places(labels, 0.5, np.random.default_rng(0))
+    assert set(labels[train]) == set(range(8))
+    assert len(set(train) & set(val)) == 0 and train.size + val.size == 24
+
+
+@pytest.mark.slow
+def test_alexnet_from_scratch_takes_a_step_and_saves_the_whole_net(tmp_path: Path) -> None:
+    solver = tmp_path / "s.yaml"
+    solver.write_text("base_lr: 0.001\nmax_iter: 2\ntest_interval: 1\nbatch_size: 4\n")
+    model = tmp_path / "alex.safetensors"
+    args = [
+        "train",
+        "--data",
+        str(tiny_place_set()),
+        "--arch",
+        "alexnet",
+        "--input",
+        "panorama",
+        "--out",
+        str(model),
+        "--solver",
+        str(solver),
+        "--val-fraction",
+        "0.5",
+    ]
+    assert main(args) == 0
+    _, info = load_checkpoint(model)
+    assert not info.head_only and info.input_mode == "panorama"
+    assert curves_path(model).is_file()
+
+
+def _copy_without_a_view(tmp_path: Path) -> Path:
+    src = tiny_place_set()
+    dst = tmp_path / "broken"
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("cache"))
+    first = json.loads((dst / "manifest.jsonl").read_text().splitlines()[0])
+    (dst / first["views"][3]).unlink()
+    return dst
+
+
+@pytest.mark.parametrize("problem", ["missing view", "bad suffix", "bad fraction", "no data"])
+def test_bad_input_gives_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], problem: str
+) -> None:
+    data, out, extra = str(tiny_place_set()), str(tmp_path / "m.safetensors"), []
+    expected = {
+        "missing view": "missing file",
+        "bad suffix": "must end in .safetensors",
+        "bad fraction": "--val-fraction 1.5",
+        "no data": "has no manifest.jsonl",
+    }[problem]
+    if problem == "missing view":
+        data = str(_copy_without_a_view(tmp_path))
+    elif problem == "bad suffix":
+        out = str(tmp_path / "m.pt")
+    elif problem == "bad fraction":
+        extra = ["--val-fraction", "1.5"]
+    else:
+        data = str(tmp_path)
+    rc = main(
+        [
+            "train",
+            "--data",
+            data,
+            "--arch",
+            "efficientnet_lite0",
+            "--input",
+            "views",
+            "--out",
+            out,
+            *extra,
+        ]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc != 0
+    assert err[-1].startswith("semantic-explorer: error:") and expected in err[-1]
