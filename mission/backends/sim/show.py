@@ -10,19 +10,14 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
+from mapping.semantic_map_files import CATEGORY_COLOURS as MAP_COLOURS
 from mission.backends.sim.world import World
 from mission.backends.sim.worldspec import load_world
 from perception.categories import CATEGORIES, display_name
 
+# The semantic map's palette, so a world's truth and a mission's map read alike.
 CATEGORY_COLOURS: dict[str, tuple[float, float, float]] = {
-    "corridor": (0.98, 0.85, 0.45),
-    "doorway": (0.95, 0.45, 0.25),
-    "great_hall": (0.55, 0.80, 0.55),
-    "laboratory": (0.55, 0.70, 0.95),
-    "office": (0.85, 0.70, 0.90),
-    "seminar_room": (0.95, 0.65, 0.70),
-    "study_room": (0.70, 0.90, 0.90),
-    "water_room": (0.45, 0.60, 0.80),
+    name: (r / 255.0, g / 255.0, b / 255.0) for name, (r, g, b) in MAP_COLOURS.items()
 }
 """Plan colour of each category (RGB in [0, 1])."""
 
