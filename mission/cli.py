@@ -13,6 +13,7 @@ from mission.commands import (
     dataset_cmd,
     evaluate_cmd,
     map_log_cmd,
+    run_cmd,
     segment_cmd,
     sim_cmd,
     train_cmd,
@@ -34,6 +35,7 @@ _COMMANDS = (
     classify_cmd,
     evaluate_cmd,
     tree_cmd,
+    run_cmd,
 )
 _KNOWN_ERRORS = (MissionError, MappingError, PerceptionError, OSError)
 

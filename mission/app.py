@@ -1,0 +1,130 @@
+"""Running a mission on the embedded simulator: world, backend, classifier, tree, outputs,
+progress, report. The command line (`run`) is a thin shell over `run_sim_mission`."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import py_trees
+
+from behaviours import keys
+from behaviours.ports import RobotPorts
+from mission.backends.sim.backend import SimBackend
+from mission.backends.sim.worldspec import load_world
+from mission.outputs import MissionOutputs, write_json_atomic
+from mission.report import CoverageTrace, build_report
+from mission.runner import run_tree
+from perception.classifier.classifier import PlaceClassifier
+from trees.exploration import TreeParams, create_exploration_tree
+from trees.render import render_text
+
+
+@dataclass(frozen=True)
+class SimMission:
+    """What to run: a world spec and seed, the model, the tree's parameters and the limits."""
+
+    world: str = "default"
+    seed: int = 0
+    model: Path | None = None
+    params: TreeParams = TreeParams()
+    dt_s: float = 0.1
+    max_sim_time_s: float = 1800.0
+    coverage_every_s: float = 5.0
+    runtime: str = "onnx"
+
+
+def _logger(out_dir: Path) -> logging.Logger:
+    log = logging.getLogger(f"semantic_explorer.mission.{out_dir}")
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    handler = logging.FileHandler(out_dir / "mission.log", mode="a")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
+    log.addHandler(handler)
+    return log
+
+
+def run_sim_mission(
+    mission: SimMission, out_dir: Path, progress: TextIO | None = sys.stderr
+) -> dict[str, Any]:
+    """Explore `mission.world` and write every output into `out_dir`; returns the report."""
+    from perception.classifier.shipped_model import shipped_model_path
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log = _logger(out_dir)
+    world = load_world(mission.world, mission.seed)
+    classifier = PlaceClassifier(mission.model or shipped_model_path(), runtime=mission.runtime)
+    outputs = MissionOutputs(out_dir, log)
+    root = create_exploration_tree(mission.params)
+    (out_dir / "tree.dot").write_text(render_text(root, "dot"))
+    tree = py_trees.trees.BehaviourTree(root)
+    trace = CoverageTrace()
+    bb = py_trees.blackboard.Client(name="mission")
+    for key in (keys.MAP_OCCUPANCY, keys.MAP_SEMANTIC, keys.PLACE_COUNT):
+        bb.register_key(key=key, access=py_trees.common.Access.READ)
+    log.info(
+        "mission on %s (seed %d), strategy %s",
+        world.name,
+        mission.seed,
+        mission.params.exploration.strategy,
+    )
+    with SimBackend(world) as backend:
+        tree.setup(
+            robot=RobotPorts(backend, backend, backend, backend),
+            classifier=classifier,
+            recorder=outputs,
+        )
+        state = {"next_coverage": 0.0, "places": 0}
+
+        def on_tick(t: py_trees.trees.BehaviourTree) -> None:
+            now = backend.now_s()
+            if bb.exists(keys.MAP_OCCUPANCY) and now >= state["next_coverage"]:
+                cov = trace.add(now, bb.get(keys.MAP_OCCUPANCY), world)
+                state["next_coverage"] = now + mission.coverage_every_s
+                if progress is not None:
+                    tip = t.root.tip()
+                    progress.write(
+                        f"\rt={now:7.1f} s  explored {cov:5.1%}  places {len(outputs.places):3d}"
+                        f"  {tip.name if tip else '':<18.18}"
+                    )
+                    progress.flush()
+            if len(outputs.places) != state["places"]:
+                state["places"] = len(outputs.places)
+                log.info(
+                    "tree after place %d:\n%s",
+                    state["places"] - 1,
+                    py_trees.display.unicode_tree(t.root, show_status=True),
+                )
+
+        outcome = run_tree(
+            tree, backend.step, backend.now_s, mission.dt_s, mission.max_sim_time_s, on_tick
+        )
+        if progress is not None:
+            progress.write("\n")
+        snapshot = dict(py_trees.blackboard.Blackboard.storage)
+        grid = snapshot.get(keys.MAP_OCCUPANCY)
+        if grid is not None:
+            trace.add(backend.now_s(), grid, world)
+        if outputs.final_blackboard is None:  # time limit or error: save what was seen
+            outputs.mission_finished(snapshot)
+        report = build_report(
+            grid=grid,
+            semantic=snapshot.get(keys.MAP_SEMANTIC),
+            world=world,
+            trace=trace,
+            path_length_m=backend.robot.path_length_m,
+            sim_time_s=outcome.sim_time_s,
+            wall_time_s=outcome.wall_time_s,
+            places=len(outputs.places),
+            collisions=backend.robot.collision_count,
+            termination_reason=outcome.termination_reason,
+            stage_seconds=outcome.stage_seconds,
+            error=outcome.error,
+        )
+    write_json_atomic(out_dir / "report.json", report)
+    log.info("mission ended: %s", outcome.termination_reason)
+    py_trees.blackboard.Blackboard.clear()
+    return report

@@ -1,0 +1,67 @@
+"""`semantic-explorer run`: a short mission writes every output; bad input is one line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mission.cli import main
+
+
+def test_a_short_mission_writes_its_outputs(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "--world", "office:3", "--max-sim-time", "40", "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    for key in (
+        "coverage",
+        "semantic_accuracy",
+        "path_length_m",
+        "sim_time_s",
+        "wall_time_s",
+        "places",
+        "t90_s",
+        "collisions",
+        "termination_reason",
+        "median_stage_s",
+    ):
+        assert key in report
+    assert report["termination_reason"] == "time_limit" and report["sim_time_s"] >= 40.0
+    assert report["places"] >= 1 and 0.0 < report["coverage"] < 1.0
+    assert report["collisions"] == 0
+    for name in (
+        "semantic_map.png",
+        "semantic_map.json",
+        "map.yaml",
+        "map.pgm",
+        "tree.dot",
+        "mission.log",
+    ):
+        assert (out / name).is_file(), name
+    place = out / "places" / "000"
+    assert (place / "panorama.png").is_file() and (place / "view_7.png").is_file()
+    assert json.loads((place / "place.json").read_text())["label"]
+    assert "tree after place 0" in (out / "mission.log").read_text()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--world", "mars:1"], "mars:1"),
+        (["--model", "/nonexistent/model.safetensors"], "/nonexistent/model.safetensors"),
+        (["--max-sim-time", "-5"], "--max-sim-time -5"),
+    ],
+)
+def test_bad_input_is_one_line(tmp_path: Path, args: list[str], message: str) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "mission.cli", "run", "--out", str(tmp_path / "o"), *args],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode != 0
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and message in lines[0], done.stderr
