@@ -135,7 +135,7 @@ def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, 
     return int(rows[k] + r0), int(cols[k] + c0)
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _search(
     cost: np.ndarray, start: int, goal: int, res: float, use_heuristic: bool
 ) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
@@ -227,7 +227,7 @@ def _search(
     return dist, parent
 
 
-@numba.njit(cache=False)
+@numba.njit(cache=True)
 def _trace(parent: np.ndarray, start: int, goal: int) -> np.ndarray:  # pragma: no cover
     n = 1
     cur = goal
@@ -243,7 +243,7 @@ def _trace(parent: np.ndarray, start: int, goal: int) -> np.ndarray:  # pragma: 
     return out
 
 
-@numba.njit(cache=False)
+@numba.njit(cache=True)
 def _line_clear(ok: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:  # pragma: no cover
     """Whether the segment between two cell centres crosses only `ok` cells: an exact grid
     traversal (every cell the segment touches); through a corner both side cells count."""
@@ -275,7 +275,7 @@ def _line_clear(ok: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:  # 
     return True
 
 
-@numba.njit(cache=False)
+@numba.njit(cache=True)
 def _shortcut_kernel(ok: np.ndarray, cells: np.ndarray) -> np.ndarray:  # pragma: no cover
     m = cells.shape[0]
     keep = np.zeros(m, dtype=np.bool_)
