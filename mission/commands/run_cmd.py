@@ -1,50 +1,82 @@
-"""`semantic-explorer run`: explore a simulated building and write its semantic map."""
+"""`semantic-explorer run`: explore a simulated building and write its semantic map.
+
+The mission is the defaults, then `--config FILE` over them, then the flags given on the
+command line over both; the effective config is written to `DIR/config.yaml`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
+from typing import Any
+
+# flag dest → (the flag as typed, the config key it sets)
+_FLAG_KEYS = {
+    "world": ("--world", "mission.world"),
+    "seed": ("--seed", "mission.seed"),
+    "model": ("--model", "mission.model"),
+    "strategy": ("--strategy", "exploration.strategy"),
+    "max_sim_time": ("--max-sim-time", "mission.max_sim_time_s"),
+    "dt": ("--dt", "mission.dt_s"),
+}
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Add the `run` command."""
+    """Add the `run` command. Flags default to None so that only those given override the
+    config file; the defaults shown are `SimMission`'s."""
     run = subparsers.add_parser("run", help="run a mission in the embedded simulator")
-    run.add_argument("--world", default="default", help="default | office:SEED | floorplan:PATH")
-    run.add_argument("--seed", type=int, default=0, help="seed of the world and the mission")
+    run.add_argument("--config", help="YAML config (start from --print-config)")
+    run.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print the effective config (defaults, --config, flags) and exit",
+    )
+    run.add_argument("--world", help="default | office:SEED | floorplan:PATH (default: default)")
+    run.add_argument("--seed", type=int, help="seed of the world and the mission (default: 0)")
     run.add_argument("--out", default="out/run", help="output folder")
     run.add_argument("--model", help="classifier checkpoint (default: the shipped model)")
     run.add_argument(
-        "--strategy", default="utility", choices=("utility", "nearest", "explore_lite")
+        "--strategy",
+        choices=("utility", "nearest", "explore_lite"),
+        help="frontier strategy (default: utility)",
     )
     run.add_argument(
-        "--max-sim-time", type=float, default=1800.0, help="limit [s] of simulated time"
+        "--max-sim-time", type=float, help="limit [s] of simulated time (default: 1800)"
     )
+    run.add_argument("--dt", type=float, help="control period [s] of simulated time (default: 0.1)")
     run.set_defaults(func=_run)
 
 
+def effective_mission(args: argparse.Namespace) -> Any:
+    """The `SimMission` of `args`: defaults, the config file over them, the flags over both."""
+    from mission.app import SimMission
+    from mission.config import apply_overrides, load_config
+
+    mission = load_config(args.config) if args.config else SimMission()
+    for dest, (flag, key) in _FLAG_KEYS.items():
+        value = getattr(args, dest)
+        if value is not None:
+            mission = apply_overrides(mission, {key: value}, f"{flag} {value}")
+    return mission
+
+
 def _run(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
-    from mission.app import SimMission, run_sim_mission
+    from mission.app import run_sim_mission
+    from mission.config import config_to_yaml, write_config_atomic
     from mission.errors import UsageError
-    from trees.exploration import TreeParams
 
-    if not args.max_sim_time > 0:
-        raise UsageError(f"--max-sim-time {args.max_sim_time} must be > 0")
-    model = Path(args.model) if args.model else None
-    if model is not None and not model.is_file():
-        raise UsageError(f"--model {args.model!r} does not exist")
-    params = TreeParams()
-    params = replace(params, exploration=replace(params.exploration, strategy=args.strategy))
-    mission = SimMission(
-        world=args.world,
-        seed=args.seed,
-        model=model,
-        params=params,
-        max_sim_time_s=args.max_sim_time,
-    )
-    report = run_sim_mission(mission, Path(args.out))
+    mission = effective_mission(args)
+    if args.print_config:
+        sys.stdout.write(config_to_yaml(mission))
+        return 0
+    if mission.model is not None and not mission.model.is_file():
+        raise UsageError(f"model {str(mission.model)!r} does not exist")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_config_atomic(out / "config.yaml", mission)
+    report = run_sim_mission(mission, out)
     summary = {
         k: report[k]
         for k in (

@@ -10,11 +10,20 @@ from pathlib import Path
 import pytest
 
 from mission.cli import main
+from mission.config import load_config
 
 
 def test_a_short_mission_writes_its_outputs(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    assert main(["run", "--world", "office:3", "--max-sim-time", "40", "--out", str(out)]) == 0
+    config = tmp_path / "mission.yaml"
+    config.write_text(
+        "mission: {world: 'office:3', max_sim_time_s: 600}\nfollower: {lookahead_m: 0.5}\n"
+    )
+    args = ["run", "--config", str(config), "--max-sim-time", "40", "--out", str(out)]
+    assert main(args) == 0
+    effective = load_config(out / "config.yaml")
+    assert effective.world == "office:3" and effective.max_sim_time_s == 40.0
+    assert effective.params.follower.lookahead_m == 0.5
     report = json.loads((out / "report.json").read_text())
     for key in (
         "coverage",
@@ -39,6 +48,7 @@ def test_a_short_mission_writes_its_outputs(tmp_path: Path) -> None:
         "map.pgm",
         "tree.dot",
         "mission.log",
+        "config.yaml",
     ):
         assert (out / name).is_file(), name
     place = out / "places" / "000"
@@ -65,3 +75,20 @@ def test_bad_input_is_one_line(tmp_path: Path, args: list[str], message: str) ->
     assert done.returncode != 0
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and message in lines[0], done.stderr
+
+
+def test_a_bad_config_value_is_one_line(tmp_path: Path) -> None:
+    config = tmp_path / "bad.yaml"
+    config.write_text("mission:\n  seed: 2\nexploration:\n  costmap: {robot_radius_m: big}\n")
+    done = subprocess.run(
+        [sys.executable, "-m", "mission.cli", "run", "--config", str(config), "--seed", "1"],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+    )
+    assert done.returncode != 0
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, done.stderr
+    assert "bad.yaml" in lines[0] and "exploration.costmap.robot_radius_m 'big'" in lines[0]
+    assert not (tmp_path / "out").exists()
