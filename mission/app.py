@@ -17,6 +17,7 @@ from mission.backends.sim.backend import SimBackend
 from mission.backends.sim.worldspec import load_world
 from mission.outputs import MissionOutputs, write_json_atomic
 from mission.report import CoverageTrace, build_report
+from mission.resume import blackboard_values, load_state, save_state
 from mission.runner import run_tree
 from perception.classifier.classifier import PlaceClassifier
 from trees.exploration import TreeParams, create_exploration_tree
@@ -41,6 +42,9 @@ def _logger(out_dir: Path) -> logging.Logger:
     log = logging.getLogger(f"semantic_explorer.mission.{out_dir}")
     log.setLevel(logging.INFO)
     log.propagate = False
+    for old in list(log.handlers):  # a second run into the same folder in this process
+        log.removeHandler(old)
+        old.close()
     handler = logging.FileHandler(out_dir / "mission.log", mode="a")
     handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
     log.addHandler(handler)
@@ -48,20 +52,28 @@ def _logger(out_dir: Path) -> logging.Logger:
 
 
 def run_sim_mission(
-    mission: SimMission, out_dir: Path, progress: TextIO | None = sys.stderr
+    mission: SimMission,
+    out_dir: Path,
+    progress: TextIO | None = sys.stderr,
+    resume: bool = False,
 ) -> dict[str, Any]:
-    """Explore `mission.world` and write every output into `out_dir`; returns the report."""
+    """Explore `mission.world` and write every output into `out_dir`; returns the report.
+
+    With `resume`, continue the mission whose state the last finished place left in
+    `out_dir` (maps, places, robot, time), as if it had never stopped."""
     from perception.classifier.shipped_model import shipped_model_path
 
     out_dir.mkdir(parents=True, exist_ok=True)
     log = _logger(out_dir)
     world = load_world(mission.world, mission.seed)
     classifier = PlaceClassifier(mission.model or shipped_model_path(), runtime=mission.runtime)
-    outputs = MissionOutputs(out_dir, log)
+    state = load_state(out_dir, mission.params.occupancy) if resume else None
+    trace = CoverageTrace()
+    if state is not None:
+        trace.times_s, trace.coverage = list(state.trace_times_s), list(state.trace_coverage)
     root = create_exploration_tree(mission.params)
     (out_dir / "tree.dot").write_text(render_text(root, "dot"))
     tree = py_trees.trees.BehaviourTree(root)
-    trace = CoverageTrace()
     bb = py_trees.blackboard.Client(name="mission")
     for key in (keys.MAP_OCCUPANCY, keys.MAP_SEMANTIC, keys.PLACE_COUNT):
         bb.register_key(key=key, access=py_trees.common.Access.READ)
@@ -72,30 +84,55 @@ def run_sim_mission(
         mission.params.exploration.strategy,
     )
     with SimBackend(world) as backend:
+
+        def checkpoint(blackboard: dict[str, Any]) -> None:
+            save_state(
+                out_dir,
+                blackboard,
+                pose=backend.pose_map(),
+                time_s=backend.now_s() + mission.dt_s,  # the runner steps once more first
+                path_length_m=backend.robot.path_length_m,
+                collisions=backend.robot.collision_count,
+                trace=(trace.times_s, trace.coverage),
+            )
+
+        outputs = MissionOutputs(
+            out_dir, log, checkpoint, places_before=state.places if state is not None else 0
+        )
+        if state is not None:
+            backend.teleport(state.pose)
+            backend.robot.time_s = state.time_s
+            backend.robot.path_length_m = state.path_length_m
+            backend.robot.collision_count = state.collisions
+            writer = py_trees.blackboard.Client(name="resume")
+            for key, value in blackboard_values(state).items():
+                writer.register_key(key=key, access=py_trees.common.Access.WRITE)
+                writer.set(key, value)
+            log.info("resumed after place %d at t = %.1f s", state.places - 1, state.time_s)
         tree.setup(
             robot=RobotPorts(backend, backend, backend, backend),
             classifier=classifier,
             recorder=outputs,
         )
-        state = {"next_coverage": 0.0, "places": 0}
+        progress_state = {"next_coverage": backend.now_s(), "places": outputs.place_count}
 
         def on_tick(t: py_trees.trees.BehaviourTree) -> None:
             now = backend.now_s()
-            if bb.exists(keys.MAP_OCCUPANCY) and now >= state["next_coverage"]:
+            if bb.exists(keys.MAP_OCCUPANCY) and now >= progress_state["next_coverage"]:
                 cov = trace.add(now, bb.get(keys.MAP_OCCUPANCY), world)
-                state["next_coverage"] = now + mission.coverage_every_s
+                progress_state["next_coverage"] = now + mission.coverage_every_s
                 if progress is not None:
                     tip = t.root.tip()
                     progress.write(
-                        f"\rt={now:7.1f} s  explored {cov:5.1%}  places {len(outputs.places):3d}"
+                        f"\rt={now:7.1f} s  explored {cov:5.1%}  places {outputs.place_count:3d}"
                         f"  {tip.name if tip else '':<18.18}"
                     )
                     progress.flush()
-            if len(outputs.places) != state["places"]:
-                state["places"] = len(outputs.places)
+            if outputs.place_count != progress_state["places"]:
+                progress_state["places"] = outputs.place_count
                 log.info(
                     "tree after place %d:\n%s",
-                    state["places"] - 1,
+                    progress_state["places"] - 1,
                     py_trees.display.unicode_tree(t.root, show_status=True),
                 )
 
@@ -118,7 +155,7 @@ def run_sim_mission(
             path_length_m=backend.robot.path_length_m,
             sim_time_s=outcome.sim_time_s,
             wall_time_s=outcome.wall_time_s,
-            places=len(outputs.places),
+            places=outputs.place_count,
             collisions=backend.robot.collision_count,
             termination_reason=outcome.termination_reason,
             stage_seconds=outcome.stage_seconds,

@@ -9,6 +9,7 @@ import json
 import logging
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -103,19 +104,39 @@ def write_maps(out_dir: Path, blackboard: dict[str, Any]) -> None:
 
 
 class MissionOutputs:
-    """The Recorder of a run writing into `out_dir`; logs one line per place."""
+    """The Recorder of a run writing into `out_dir`; logs one line per place.
 
-    def __init__(self, out_dir: str | Path, log: logging.Logger) -> None:
+    `checkpoint(blackboard)`, when given, runs after each place's files and maps are written
+    (the mission saves its state there for `--resume`). `places_before` counts the places of
+    an interrupted run being resumed.
+    """
+
+    def __init__(
+        self,
+        out_dir: str | Path,
+        log: logging.Logger,
+        checkpoint: Callable[[dict[str, Any]], None] | None = None,
+        places_before: int = 0,
+    ) -> None:
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.log = log
+        self.checkpoint = checkpoint
+        self.places_before = places_before
         self.places: list[ObservedPlace] = []
         self.final_blackboard: dict[str, Any] | None = None
+
+    @property
+    def place_count(self) -> int:
+        """Places finished in this run and the runs it resumes."""
+        return self.places_before + len(self.places)
 
     def place_observed(self, place: ObservedPlace, blackboard: dict[str, object]) -> None:
         write_place(self.out_dir, place)
         write_maps(self.out_dir, dict(blackboard))
         self.places.append(place)
+        if self.checkpoint is not None:
+            self.checkpoint(dict(blackboard))
         p = float(np.max(place.probabilities))
         self.log.info(
             "place %03d at (%.2f, %.2f): %s (p = %.2f)",

@@ -36,6 +36,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     run.add_argument("--world", help="default | office:SEED | floorplan:PATH (default: default)")
     run.add_argument("--seed", type=int, help="seed of the world and the mission (default: 0)")
     run.add_argument("--out", default="out/run", help="output folder")
+    run.add_argument(
+        "--resume",
+        metavar="DIR",
+        help="continue the interrupted mission in DIR (its config.yaml, maps and places)",
+    )
     run.add_argument("--model", help="classifier checkpoint (default: the shipped model)")
     run.add_argument(
         "--strategy",
@@ -67,16 +72,25 @@ def _run(args: argparse.Namespace) -> int:
     from mission.config import config_to_yaml, write_config_atomic
     from mission.errors import UsageError
 
+    if args.resume:
+
+        out = Path(args.resume)
+        saved = out / "config.yaml"
+        if not saved.is_file():
+            raise UsageError(f"--resume {args.resume!r}: no config.yaml there")
+        if args.config:
+            raise UsageError("--resume takes the interrupted run's config; drop --config")
+        args.config = str(saved)
     mission = effective_mission(args)
     if args.print_config:
         sys.stdout.write(config_to_yaml(mission))
         return 0
     if mission.model is not None and not mission.model.is_file():
         raise UsageError(f"model {str(mission.model)!r} does not exist")
-    out = Path(args.out)
+    out = Path(args.resume or args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_config_atomic(out / "config.yaml", mission)
-    report = run_sim_mission(mission, out)
+    report = run_sim_mission(mission, out, resume=bool(args.resume))
     summary = {
         k: report[k]
         for k in (

@@ -92,3 +92,36 @@ def test_a_bad_config_value_is_one_line(tmp_path: Path) -> None:
     assert len(lines) == 1, done.stderr
     assert "bad.yaml" in lines[0] and "exploration.costmap.robot_radius_m 'big'" in lines[0]
     assert not (tmp_path / "out").exists()
+
+
+def _place_poses(out: Path) -> list[dict[str, float]]:
+    return [
+        json.loads((p / "place.json").read_text())["pose"]
+        for p in sorted((out / "places").iterdir())
+    ]
+
+
+def test_resume_after_an_interrupt_ends_with_the_same_places(tmp_path: Path) -> None:
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert main(["run", "--world", "office:3", "--max-sim-time", "70", "--out", str(whole)]) == 0
+    # Stopped early (as by Ctrl-C): everything up to the last finished place is on disk.
+    assert main(["run", "--world", "office:3", "--max-sim-time", "35", "--out", str(cut)]) == 0
+    before = _place_poses(cut)
+    assert main(["run", "--resume", str(cut), "--max-sim-time", "70"]) == 0
+    after = _place_poses(cut)
+    assert len(after) > len(before) >= 1
+    assert after == _place_poses(whole)
+    report = json.loads((cut / "report.json").read_text())
+    assert report["places"] == len(after) and report["sim_time_s"] >= 70.0
+    assert "resumed after place" in (cut / "mission.log").read_text()
+
+
+def test_resume_of_a_folder_without_a_mission_is_one_line(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "mission.cli", "run", "--resume", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode != 0 and "no config.yaml there" in done.stderr
+    assert len([line for line in done.stderr.splitlines() if line.strip()]) == 1

@@ -1,0 +1,127 @@
+"""Saving a mission's state after every place, and restoring it to continue (`run --resume`).
+
+`DIR/state.npz` holds the occupancy log-odds exactly, the places' poses and distributions,
+the path, the blacklist, the robot's pose and counters and the simulated time — everything
+the tree and the report need to go on as if never stopped.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from behaviours import keys
+from mapping.frontiers import Blacklist, BlacklistEntry
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.occupancy import OccupancyGrid, OccupancyParams
+from mapping.semantic import PlaceObservation
+from mapping.semantic_map import build_semantic_map
+from mission.errors import UsageError
+
+STATE_FILE = "state.npz"
+
+
+@dataclass(frozen=True, eq=False)
+class MissionState:
+    """What `save_state` wrote."""
+
+    grid: OccupancyGrid
+    observations: tuple[PlaceObservation, ...]
+    path: list[tuple[float, float]]
+    start: Pose2D
+    blacklist: Blacklist
+    places: int
+    pose: Pose2D
+    time_s: float
+    path_length_m: float
+    collisions: int
+    trace_times_s: list[float]
+    trace_coverage: list[float]
+
+
+def save_state(
+    out_dir: Path,
+    blackboard: dict[str, Any],
+    *,
+    pose: Pose2D,
+    time_s: float,
+    path_length_m: float,
+    collisions: int,
+    trace: tuple[list[float], list[float]],
+) -> None:
+    """Write `out_dir/state.npz` atomically from a blackboard snapshot and the robot's state."""
+    grid: OccupancyGrid = blackboard[keys.MAP_OCCUPANCY]
+    semantic = blackboard.get(keys.MAP_SEMANTIC)
+    obs = semantic.observations if semantic is not None else ()
+    blacklist: Blacklist = blackboard.get(keys.EXPLORE_BLACKLIST) or Blacklist()
+    start: Pose2D = blackboard[keys.MISSION_START]
+    g = grid.geometry
+    tmp = out_dir / (STATE_FILE + ".tmp.npz")
+    np.savez(
+        tmp,
+        log_odds=grid.log_odds,
+        geometry=np.array([g.resolution_m, g.origin_x_m, g.origin_y_m, g.width, g.height]),
+        obs_pose=np.array([[o.pose.x_m, o.pose.y_m, o.pose.yaw_rad] for o in obs]).reshape(-1, 3),
+        obs_p=np.array([o.probabilities for o in obs]).reshape(-1, 8),
+        path=np.asarray(blackboard.get(keys.ROBOT_PATH) or [], dtype=np.float64).reshape(-1, 2),
+        start=np.array([start.x_m, start.y_m, start.yaw_rad]),
+        blacklist=np.array([[e.x_m, e.y_m, e.expires_s] for e in blacklist.entries]).reshape(-1, 3),
+        blacklist_params=np.array([blacklist.radius_m, blacklist.expiry_s]),
+        places=np.array(blackboard.get(keys.PLACE_COUNT, 0)),
+        robot=np.array([pose.x_m, pose.y_m, pose.yaw_rad, time_s, path_length_m, collisions]),
+        trace=np.array(trace, dtype=np.float64).reshape(2, -1),
+    )
+    os.replace(tmp, out_dir / STATE_FILE)
+
+
+def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
+    """Read `out_dir/state.npz`; UsageError naming the folder when it is missing or broken."""
+    path = out_dir / STATE_FILE
+    if not path.is_file():
+        raise UsageError(f"--resume {str(out_dir)!r}: no {STATE_FILE} there (no place finished)")
+    try:
+        with np.load(path) as d:
+            res, ox, oy, w, h = d["geometry"].tolist()
+            geometry = GridGeometry(res, ox, oy, int(w), int(h))
+            grid = OccupancyGrid(geometry, d["log_odds"], params=occupancy, grows=True)
+            observations = tuple(
+                PlaceObservation(Pose2D(*p), prob)
+                for p, prob in zip(d["obs_pose"].tolist(), d["obs_p"], strict=True)
+            )
+            radius, expiry = d["blacklist_params"].tolist()
+            entries = tuple(BlacklistEntry(*e) for e in d["blacklist"].tolist())
+            x, y, yaw, time_s, length, collisions = d["robot"].tolist()
+            times, coverage = d["trace"].tolist()
+            return MissionState(
+                grid=grid,
+                observations=observations,
+                path=[(float(a), float(b)) for a, b in d["path"].tolist()],
+                start=Pose2D(*d["start"].tolist()),
+                blacklist=Blacklist(radius, expiry, entries),
+                places=int(d["places"]),
+                pose=Pose2D(x, y, yaw),
+                time_s=time_s,
+                path_length_m=length,
+                collisions=int(collisions),
+                trace_times_s=times,
+                trace_coverage=coverage,
+            )
+    except (KeyError, ValueError, OSError) as err:
+        raise UsageError(f"--resume {str(out_dir)!r}: {STATE_FILE} is unreadable: {err}") from err
+
+
+def blackboard_values(state: MissionState) -> dict[str, Any]:
+    """The blackboard entries that put a fresh tree where the saved mission was."""
+    return {
+        keys.MAP_OCCUPANCY: state.grid,
+        keys.MAP_SEMANTIC: build_semantic_map(state.grid, state.observations),
+        keys.ROBOT_PATH: list(state.path),
+        keys.MISSION_START: state.start,
+        keys.EXPLORE_BLACKLIST: state.blacklist,
+        keys.EXPLORE_GOAL: None,
+        keys.PLACE_COUNT: state.places,
+    }
