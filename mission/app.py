@@ -71,6 +71,7 @@ def run_sim_mission(
     trace = CoverageTrace()
     if state is not None:
         trace.times_s, trace.coverage = list(state.trace_times_s), list(state.trace_coverage)
+        trace.path_m = list(state.trace_path_m)
     root = create_exploration_tree(mission.params)
     (out_dir / "tree.dot").write_text(render_text(root, "dot"))
     tree = py_trees.trees.BehaviourTree(root)
@@ -93,7 +94,7 @@ def run_sim_mission(
                 time_s=backend.now_s() + mission.dt_s,  # the runner steps once more first
                 path_length_m=backend.robot.path_length_m,
                 collisions=backend.robot.collision_count,
-                trace=(trace.times_s, trace.coverage),
+                trace=(trace.times_s, trace.coverage, trace.path_m),
             )
 
         outputs = MissionOutputs(
@@ -119,7 +120,7 @@ def run_sim_mission(
         def on_tick(t: py_trees.trees.BehaviourTree) -> None:
             now = backend.now_s()
             if bb.exists(keys.MAP_OCCUPANCY) and now >= progress_state["next_coverage"]:
-                cov = trace.add(now, bb.get(keys.MAP_OCCUPANCY), world)
+                cov = trace.add(now, bb.get(keys.MAP_OCCUPANCY), world, backend.robot.path_length_m)
                 progress_state["next_coverage"] = now + mission.coverage_every_s
                 if progress is not None:
                     tip = t.root.tip()
@@ -144,7 +145,7 @@ def run_sim_mission(
         snapshot = dict(py_trees.blackboard.Blackboard.storage)
         grid = snapshot.get(keys.MAP_OCCUPANCY)
         if grid is not None:
-            trace.add(backend.now_s(), grid, world)
+            trace.add(backend.now_s(), grid, world, backend.robot.path_length_m)
         if outputs.final_blackboard is None:  # time limit or error: save what was seen
             outputs.mission_finished(snapshot)
         report = build_report(

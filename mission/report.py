@@ -20,20 +20,29 @@ class CoverageTrace:
 
     times_s: list[float] = field(default_factory=list)
     coverage: list[float] = field(default_factory=list)
+    path_m: list[float] = field(default_factory=list)
 
-    def add(self, time_s: float, grid: OccupancyGrid, world: World) -> float:
-        """Measure the grid against the world's reachable free space at `time_s`."""
+    def add(self, time_s: float, grid: OccupancyGrid, world: World, path_m: float) -> float:
+        """Measure the grid against the world's reachable free space at `time_s`, when the
+        robot has driven `path_m` [m]."""
         value = explored_fraction(grid, world.reachable_free, world.geometry)
         self.times_s.append(time_s)
         self.coverage.append(value)
+        self.path_m.append(path_m)
         return value
 
     def time_to(self, fraction: float) -> float | None:
         """First simulated time [s] the coverage reached `fraction`, None if never."""
-        for t, c in zip(self.times_s, self.coverage, strict=True):
-            if c >= fraction:
-                return t
-        return None
+        k = self._first(fraction)
+        return None if k is None else self.times_s[k]
+
+    def path_to(self, fraction: float) -> float | None:
+        """Path length [m] driven when the coverage first reached `fraction`, None if never."""
+        k = self._first(fraction)
+        return None if k is None else self.path_m[k]
+
+    def _first(self, fraction: float) -> int | None:
+        return next((k for k, c in enumerate(self.coverage) if c >= fraction), None)
 
 
 def semantic_accuracy_of(semantic: SemanticMap | None, grid: OccupancyGrid, world: World) -> float:
@@ -81,9 +90,15 @@ def build_report(
         "places": places,
         "t90_s": trace.time_to(0.90),
         "t95_s": trace.time_to(0.95),
+        "path_to_90_m": trace.path_to(0.90),
+        "path_to_95_m": trace.path_to(0.95),
         "collisions": collisions,
         "termination_reason": termination_reason,
         "error": error,
         "median_stage_s": stage_medians(stage_seconds),
-        "coverage_trace": {"time_s": trace.times_s, "coverage": trace.coverage},
+        "coverage_trace": {
+            "time_s": trace.times_s,
+            "coverage": trace.coverage,
+            "path_m": trace.path_m,
+        },
     }

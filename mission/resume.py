@@ -41,6 +41,7 @@ class MissionState:
     collisions: int
     trace_times_s: list[float]
     trace_coverage: list[float]
+    trace_path_m: list[float]
 
 
 def save_state(
@@ -51,7 +52,7 @@ def save_state(
     time_s: float,
     path_length_m: float,
     collisions: int,
-    trace: tuple[list[float], list[float]],
+    trace: tuple[list[float], list[float], list[float]],
 ) -> None:
     """Write `out_dir/state.npz` atomically from a blackboard snapshot and the robot's state."""
     grid: OccupancyGrid = blackboard[keys.MAP_OCCUPANCY]
@@ -73,7 +74,7 @@ def save_state(
         blacklist_params=np.array([blacklist.radius_m, blacklist.expiry_s]),
         places=np.array(blackboard.get(keys.PLACE_COUNT, 0)),
         robot=np.array([pose.x_m, pose.y_m, pose.yaw_rad, time_s, path_length_m, collisions]),
-        trace=np.array(trace, dtype=np.float64).reshape(2, -1),
+        trace=np.array(trace, dtype=np.float64).reshape(3, -1),
     )
     os.replace(tmp, out_dir / STATE_FILE)
 
@@ -95,7 +96,7 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
             radius, expiry = d["blacklist_params"].tolist()
             entries = tuple(BlacklistEntry(*e) for e in d["blacklist"].tolist())
             x, y, yaw, time_s, length, collisions = d["robot"].tolist()
-            times, coverage = d["trace"].tolist()
+            times, coverage, path_m = d["trace"].tolist()
             return MissionState(
                 grid=grid,
                 observations=observations,
@@ -109,6 +110,7 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
                 collisions=int(collisions),
                 trace_times_s=times,
                 trace_coverage=coverage,
+                trace_path_m=path_m,
             )
     except (KeyError, ValueError, OSError) as err:
         raise UsageError(f"--resume {str(out_dir)!r}: {STATE_FILE} is unreadable: {err}") from err
