@@ -41,7 +41,7 @@ def place_inputs(path: Path, input_mode: str) -> dict[str, object]:
     from perception.classifier.dataset import VIEWS_PER_PLACE, read_rgb
 
     if path.is_dir():
-        if input_mode == "views":
+        if input_mode in ("views", "views_pooled"):
             files = [path / f"view_{i}.png" for i in range(VIEWS_PER_PLACE)]
             missing = [f.name for f in files if not f.is_file()]
             if missing:
@@ -54,7 +54,7 @@ def place_inputs(path: Path, input_mode: str) -> dict[str, object]:
     if not path.is_file():
         raise ClassifierError(f"{str(path)!r}: no such place folder or image")
     image = read_rgb(path)
-    return {"views": [image]} if input_mode == "views" else {"panorama": image}
+    return {"panorama": image} if input_mode == "panorama" else {"views": [image]}
 
 
 def plot_distribution(probabilities: np.ndarray, title: str, path: Path) -> None:
@@ -126,7 +126,7 @@ def _classify_data(classifier: object, data: Path, out: Path) -> int:
     mode = classifier.info.input_mode
     true, pred, lines = [], [], []
     for record in tqdm(records, desc="classify", unit="place", file=sys.stderr):
-        if mode == "views":
+        if mode in ("views", "views_pooled"):
             result = classifier.classify(views=[read_rgb(v) for v in record.views])
         else:
             result = classifier.classify(panorama=read_rgb(record.panorama))

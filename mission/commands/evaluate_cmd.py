@@ -3,8 +3,9 @@ paper's protocol (repeated random splits by place) for the CNN, the laser-featur
 AdaBoost, and the colour-histogram guard; writes OUT/table1.md, table1.csv, results.json and
 confusion_<method>.png.
 
-Methods: `cnn_views` and `cnn_panorama` (an 8-way head on frozen ImageNet EfficientNet-Lite0
-features, cached in DIR/cache), `alexnet` (the paper's network from scratch on panoramas,
+Methods: `cnn_views`, `cnn_views_pooled` and `cnn_panorama` (an 8-way head on frozen ImageNet
+EfficientNet-Lite0 features, cached in DIR/cache; `views_pooled` pools the views' features by
+mean and max into one place-level head), `alexnet` (the paper's network from scratch on panoramas,
 every repeat; costly on a CPU, so its iterations are capped by --alexnet-max-iter), `svm` and
 `adaboost` (23 Mozos features of the 360° scan) and `colour_histogram`.
 """
@@ -27,8 +28,23 @@ if TYPE_CHECKING:
     from perception.classifier.evaluation import Method
     from perception.classifier.solver import SolverConfig
 
-METHODS = ("cnn_views", "cnn_panorama", "alexnet", "svm", "adaboost", "colour_histogram")
-DEFAULT_METHODS = ("cnn_views", "cnn_panorama", "svm", "adaboost", "colour_histogram")
+METHODS = (
+    "cnn_views",
+    "cnn_views_pooled",
+    "cnn_panorama",
+    "alexnet",
+    "svm",
+    "adaboost",
+    "colour_histogram",
+)
+DEFAULT_METHODS = (
+    "cnn_views",
+    "cnn_views_pooled",
+    "cnn_panorama",
+    "svm",
+    "adaboost",
+    "colour_histogram",
+)
 CNN_ARCH = "efficientnet_lite0"
 
 
@@ -63,28 +79,35 @@ def parse_methods(text: str) -> tuple[str, ...]:
 
 
 class HeadMethod:
-    """The CNN: a fresh 8-way head on cached (C, P, V, D) features per split, views fused."""
+    """The CNN: a fresh 8-way head on cached (C, P, V, D) features per split, views fused
+    (`mode` 'views' or 'panorama') or pooled into one place-level head ('views_pooled')."""
 
     def __init__(
-        self, features: np.ndarray, labels: np.ndarray, solver: SolverConfig, seed: int
+        self,
+        features: np.ndarray,
+        labels: np.ndarray,
+        solver: SolverConfig,
+        seed: int,
+        mode: str = "views",
     ) -> None:
-        self.features, self.labels, self.solver = features, labels, solver
+        self.features, self.labels, self.solver, self.mode = features, labels, solver, mode
         self.rng = np.random.default_rng(seed)
         self.head: object | None = None
 
     def fit(self, train_idx: np.ndarray) -> None:
-        from perception.classifier.feature_cache import fit_head
+        from perception.classifier.feature_cache import fit_head, fit_pooled_head
 
-        self.head, _ = fit_head(
+        fit = fit_pooled_head if self.mode == "views_pooled" else fit_head
+        self.head, _ = fit(
             self.features[:, train_idx], self.labels[train_idx], self.solver, self.rng
         )
 
     def predict(self, test_idx: np.ndarray) -> np.ndarray:
-        from perception.classifier.feature_cache import fused_log_probabilities
+        from perception.classifier.feature_cache import place_log_probabilities
 
         if self.head is None:
             raise UsageError("predict called before fit")
-        log_p = fused_log_probabilities(self.head, self.features[0, test_idx])  # type: ignore[arg-type]
+        log_p = place_log_probabilities(self.head, self.features[0, test_idx], self.mode)  # type: ignore[arg-type]
         return np.asarray(log_p.argmax(axis=1))
 
 
@@ -191,7 +214,7 @@ def _run(args: argparse.Namespace) -> int:
     laser: np.ndarray | None = None
     for k, name in enumerate(methods):
         seed = args.seed * 100 + k
-        if name in ("cnn_views", "cnn_panorama"):
+        if name in ("cnn_views", "cnn_views_pooled", "cnn_panorama"):
             mode = name.removeprefix("cnn_")
             with tqdm(
                 total=len(records), desc=f"features {mode}", unit="place", file=sys.stderr
@@ -205,7 +228,7 @@ def _run(args: argparse.Namespace) -> int:
                     seed=0,
                     progress=_bar_progress(bar),
                 )
-            built[name] = HeadMethod(feats, labels, head_solver, seed)
+            built[name] = HeadMethod(feats, labels, head_solver, seed, mode)
         elif name == "alexnet":
             import cv2
 

@@ -73,7 +73,6 @@ def _run(args: argparse.Namespace) -> int:
     from mission.errors import UsageError
 
     if args.resume:
-
         out = Path(args.resume)
         saved = out / "config.yaml"
         if not saved.is_file():

@@ -2,7 +2,9 @@
 
 Frozen pretrained backbones (efficientnet_lite0, mobilenet_v2) train only the 8-way head, on
 backbone features cached in DIR/cache (augmented copies included) and save the head alone;
-`alexnet` (from scratch) and `--fine-tune` train every weight from the images.
+`alexnet` (from scratch) and `--fine-tune` train every weight from the images. Input modes:
+`views` (a per-view head, views fused), `views_pooled` (one head on the views' features
+pooled by mean and max; frozen backbones only) and `panorama`.
 """
 
 from __future__ import annotations
@@ -42,7 +44,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     t.add_argument("--data", required=True, help="data-set folder with manifest.jsonl")
     t.add_argument("--arch", required=True, choices=ARCH_CHOICES)
-    t.add_argument("--input", required=True, choices=("views", "panorama"), dest="input_mode")
+    t.add_argument(
+        "--input", required=True, choices=("views", "views_pooled", "panorama"), dest="input_mode"
+    )
     t.add_argument("--out", required=True, help="model file to write (.safetensors)")
     t.add_argument(
         "--solver",
@@ -103,14 +107,21 @@ def _run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     train_idx, val_idx = split_places(labels, args.val_fraction, rng)
     frozen = args.arch != "alexnet" and not args.fine_tune
+    pooled = args.input_mode == "views_pooled"
+    if pooled and not frozen:
+        raise ClassifierError(
+            f"--input views_pooled needs a frozen pretrained backbone, not {args.arch}"
+            + (" with --fine-tune" if args.fine_tune else "")
+        )
     solver = SolverConfig.from_yaml(args.solver or solver_path("head" if frozen else "paper"))
     prep = ARCHITECTURES[args.arch]
-    net = PlaceNet(args.arch, len(CATEGORIES), pretrained=args.arch != "alexnet")
+    net = PlaceNet(args.arch, len(CATEGORIES), pretrained=args.arch != "alexnet", pooled=pooled)
     if frozen:
         from perception.classifier.feature_cache import (
             fit_head,
-            fused_log_probabilities,
+            fit_pooled_head,
             place_features,
+            place_log_probabilities,
         )
 
         with tqdm(total=len(records), desc="features", unit="place", file=sys.stderr) as bar:
@@ -127,11 +138,12 @@ def _run(args: argparse.Namespace) -> int:
         val_feats, val_true = feats[0, val_idx], labels[val_idx]
 
         def evaluate_head(head: torch.nn.Module) -> float:
-            pred = fused_log_probabilities(head, val_feats).argmax(axis=1)
+            pred = place_log_probabilities(head, val_feats, args.input_mode).argmax(axis=1)
             return float((pred == val_true).mean())
 
         with tqdm(total=solver.max_iter, desc="train head", unit="it", file=sys.stderr) as bar:
-            head, curves = fit_head(
+            fit = fit_pooled_head if pooled else fit_head
+            head, curves = fit(
                 feats[:, train_idx],
                 labels[train_idx],
                 solver,

@@ -95,13 +95,55 @@ def _efficientnet_lite0(pretrained: bool) -> nn.Module:
     return _EfficientNetFeatures(net)
 
 
-class PlaceNet(nn.Module):
-    """A backbone and a linear head: (B, 3, S, S) → logits (B, num_classes)."""
+class PooledHead(nn.Module):
+    """A place-level head: (P, V, D) features of V views → logits (P, num_classes).
 
-    def __init__(self, arch: str, num_classes: int, pretrained: bool) -> None:
+    The views' features are pooled over V by their mean and their maximum, concatenated to
+    2D, standardised with the training set's per-dimension `centre` and `scale` (buffers,
+    saved with the head) and passed through one linear layer. The maximum keeps what only
+    one or two views show (a door frame), which per-view decisions averaged would lose.
+    """
+
+    centre: torch.Tensor
+    scale: torch.Tensor
+
+    def __init__(self, feature_dim: int, num_classes: int) -> None:
+        super().__init__()
+        self.register_buffer("centre", torch.zeros(2 * feature_dim))
+        self.register_buffer("scale", torch.ones(2 * feature_dim))
+        self.linear = nn.Linear(2 * feature_dim, num_classes)
+
+    @property
+    def out_features(self) -> int:
+        """Number of classes."""
+        return self.linear.out_features
+
+    @staticmethod
+    def pool(features: torch.Tensor) -> torch.Tensor:
+        """(P, V, D) → (P, 2D): mean over views, then maximum over views."""
+        return torch.cat([features.mean(dim=1), features.amax(dim=1)], dim=1)
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        z = (self.pool(features) - self.centre) / self.scale
+        return self.linear(z)
+
+
+class PlaceNet(nn.Module):
+    """A backbone and a head: (B, 3, S, S) → logits (B, num_classes) with a linear head per
+    image; with `pooled`, the B images are one place's views and a `PooledHead` gives (1, C)."""
+
+    def __init__(self, arch: str, num_classes: int, pretrained: bool, pooled: bool = False) -> None:
         super().__init__()
         self.backbone = Backbone(arch, pretrained)
-        self.head = nn.Linear(self.backbone.feature_dim, num_classes)
+        self.pooled = pooled
+        self.head: nn.Module = (
+            PooledHead(self.backbone.feature_dim, num_classes)
+            if pooled
+            else nn.Linear(self.backbone.feature_dim, num_classes)
+        )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.head(self.backbone(x))
+        features = self.backbone(x)
+        if self.pooled:
+            return self.head(features[None])
+        return self.head(features)

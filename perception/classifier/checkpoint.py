@@ -20,7 +20,9 @@ from perception.classifier.backbones import ARCHITECTURES, PlaceNet, Preprocessi
 from perception.errors import ClassifierError
 
 FORMAT = "semantic-explorer/place-classifier/1"
-INPUT_MODES = ("views", "panorama")
+INPUT_MODES = ("views", "panorama", "views_pooled")
+"""`views`: each view classified, fused by mean log-probability; `panorama`: the stitched
+panorama; `views_pooled`: the views' features pooled (mean and max) into one place-level head."""
 
 
 @dataclass(frozen=True)
@@ -100,7 +102,8 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
         raise ClassifierError(
             f"model file {str(path)!r} has unknown input mode {info.input_mode!r}"
         )
-    net = PlaceNet(info.arch, len(classes), pretrained=info.head_only)
+    pooled = info.input_mode == "views_pooled"
+    net = PlaceNet(info.arch, len(classes), pretrained=info.head_only, pooled=pooled)
     target = net.head if info.head_only else net
     state = {k.removeprefix("head."): v for k, v in tensors.items()} if info.head_only else tensors
     try:

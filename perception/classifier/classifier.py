@@ -1,8 +1,9 @@
 """Classify a place from its 8 views or its panorama into the eight categories.
 
 `views` input classifies each view and fuses them by the mean of their log-probabilities
-(the product of the per-view distributions, renormalised); `panorama` input resizes the
-stitched panorama to the network's square input, as the paper does.
+(the product of the per-view distributions, renormalised); `views_pooled` input pools the
+views' backbone features (mean and max over views) into one place-level head; `panorama`
+input resizes the stitched panorama to the network's square input, as the paper does.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ class PlaceClassifier:
         return self.info
 
     def log_probabilities(self, images: Sequence[np.ndarray], names: str = "view") -> np.ndarray:
-        """(N, 8) log-probabilities of N RGB uint8 images."""
+        """(N, 8) log-probabilities of N RGB uint8 images; for a `views_pooled` model the N
+        images are one place's views and the result is (1, 8)."""
         batch = to_batch(images, self.info.preprocessing, names)
         if self._session is not None:
             logits = torch.from_numpy(self._session.run(None, {"images": batch.numpy()})[0])
@@ -85,9 +87,11 @@ class PlaceClassifier:
         self, views: Sequence[np.ndarray] | None = None, panorama: np.ndarray | None = None
     ) -> Classification:
         """Classify one place from the input this model was trained on."""
-        if self.info.input_mode == "views":
+        if self.info.input_mode in ("views", "views_pooled"):
             if views is None or len(views) == 0:
                 raise ClassifierError(f"model {str(self.path)!r} classifies views; none given")
+            if self.info.input_mode == "views_pooled":
+                return Classification.from_log_probabilities(self.log_probabilities(views)[0])
             return Classification.from_log_probabilities(fuse_views(self.log_probabilities(views)))
         if panorama is None:
             raise ClassifierError(f"model {str(self.path)!r} classifies panoramas; none given")

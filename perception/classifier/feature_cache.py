@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from perception.categories import CATEGORIES
-from perception.classifier.backbones import ARCHITECTURES, Backbone
+from perception.classifier.backbones import ARCHITECTURES, Backbone, PooledHead
 from perception.classifier.dataset import PlaceRecord, read_rgb
 from perception.classifier.solver import SolverConfig
 from perception.classifier.training import (
@@ -30,12 +30,17 @@ from perception.classifier.training import (
 from perception.errors import ClassifierError
 
 Progress = Callable[[int, int], None]
-INPUT_MODES = ("views", "panorama")
+INPUT_MODES = ("views", "panorama", "views_pooled")
+
+
+def feature_mode(mode: str) -> str:
+    """The images whose features an input mode uses: 'views' for both view modes."""
+    return "views" if mode == "views_pooled" else mode
 
 
 def place_images(record: PlaceRecord, mode: str) -> tuple[Path, ...]:
     """The image files a model of input `mode` sees of one place: its 8 views or its panorama."""
-    if mode == "views":
+    if mode in ("views", "views_pooled"):
         return record.views
     if mode == "panorama":
         return (record.panorama,)
@@ -70,6 +75,8 @@ def place_features(
         raise ClassifierError(f"unknown architecture {arch!r}")
     if copies < 0:
         raise ClassifierError(f"augmented copies {copies} must be >= 0")
+    place_images(records[0], mode)  # an unknown mode is named before any work
+    mode = feature_mode(mode)  # views_pooled shares the views' cache
     name = f"{arch}_{mode}" + (f"_aug{copies}s{seed}" if copies else "")
     key = cache_key(records, arch, mode, copies, seed)
     if cache_dir is not None:
@@ -114,6 +121,65 @@ def fused_log_probabilities(head: torch.nn.Module, features: np.ndarray) -> np.n
         logits = head(torch.from_numpy(np.ascontiguousarray(features.reshape(p * v, d))))
         log_p = torch.log_softmax(logits.double(), dim=1).numpy()
     return log_p.reshape(p, v, -1).mean(axis=1)
+
+
+def place_log_probabilities(head: torch.nn.Module, features: np.ndarray, mode: str) -> np.ndarray:
+    """(P, 8) float64 place log-probabilities of (P, V, D) features for a head of input
+    `mode`: a `PooledHead` for 'views_pooled', else per-image fused (`fused_log_probabilities`)."""
+    if mode != "views_pooled":
+        return fused_log_probabilities(head, features)
+    with torch.inference_mode():
+        logits = head(torch.from_numpy(np.ascontiguousarray(features)))
+        return torch.log_softmax(logits.double(), dim=1).numpy()
+
+
+def fit_pooled_head(
+    features: np.ndarray,
+    labels: np.ndarray,
+    solver: SolverConfig,
+    rng: np.random.Generator,
+    evaluate: Callable[[torch.nn.Module], float] | None = None,
+    progress: Progress | None = None,
+) -> tuple[PooledHead, TrainingCurves]:
+    """A fresh `PooledHead` trained on (C, P, V, D) features of P places labelled (P,): each
+    copy of a place is one sample (its V views pooled by mean and max), standardised by the
+    training samples' per-dimension mean and standard deviation (kept in the head)."""
+    c, p, v, d = features.shape
+    labels = np.asarray(labels)
+    if labels.shape != (p,):
+        raise ClassifierError(f"{labels.shape} labels for {p} places")
+    pooled = PooledHead.pool(torch.from_numpy(features.reshape(c * p, v, d))).numpy()
+    centre = pooled.mean(axis=0)
+    scale = np.maximum(pooled.std(axis=0), 1e-3)
+    head = PooledHead(d, len(CATEGORIES))
+    with torch.no_grad():
+        head.centre.copy_(torch.from_numpy(centre))
+        head.scale.copy_(torch.from_numpy(scale))
+        weight = rng.normal(0.0, 0.01, (len(CATEGORIES), 2 * d))
+        head.linear.weight.copy_(torch.from_numpy(weight))
+        head.linear.bias.zero_()
+    x = (pooled - centre) / scale
+    y = np.broadcast_to(labels[None, :], (c, p)).reshape(-1)
+
+    def evaluate_linear(_: torch.nn.Module) -> float:
+        assert evaluate is not None
+        return evaluate(head)
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as in fit_head: a small layer, and threads spin-wait
+    try:
+        curves = train_head(
+            head.linear,
+            x,
+            y,
+            solver,
+            rng,
+            evaluate=evaluate_linear if evaluate is not None else None,
+            progress=progress,
+        )
+    finally:
+        torch.set_num_threads(threads)
+    return head.eval(), curves
 
 
 def fit_head(

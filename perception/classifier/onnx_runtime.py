@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 from typing import Any
@@ -14,17 +15,20 @@ from perception.errors import ClassifierError
 
 
 def export_onnx(net: PlaceNet, info: ModelInfo, path: str | Path) -> Path:
-    """Write `net` as ONNX (input "images" (N, 3, S, S), output "logits" (N, 8)) atomically."""
+    """Write `net` as ONNX (input "images" (N, 3, S, S), output "logits" (N, 8), or (1, 8)
+    for a pooled head over one place's N views) atomically."""
     path = Path(path)
     size = info.preprocessing.input_size
     tmp = path.with_name(path.name + ".tmp")
+    pooled = info.input_mode == "views_pooled"
+    axes = {"images": {0: "n"}} if pooled else {"images": {0: "n"}, "logits": {0: "n"}}
     torch.onnx.export(
         net.eval(),
-        (torch.zeros(1, 3, size, size),),
+        (torch.zeros(2 if pooled else 1, 3, size, size),),
         str(tmp),
         input_names=["images"],
         output_names=["logits"],
-        dynamic_axes={"images": {0: "n"}, "logits": {0: "n"}},
+        dynamic_axes=axes,
         opset_version=17,
         dynamo=False,
     )
@@ -33,18 +37,18 @@ def export_onnx(net: PlaceNet, info: ModelInfo, path: str | Path) -> Path:
 
 
 def open_session(net: PlaceNet, info: ModelInfo, checkpoint: Path, threads: int) -> Any:
-    """An onnxruntime session for the checkpoint, exporting `<checkpoint>.onnx` when it is
-    missing or older than the checkpoint."""
+    """An onnxruntime session for the checkpoint. The ONNX export lives in the user's cache
+    ($XDG_CACHE_HOME or ~/.cache, /semantic-explorer), named by a digest of the checkpoint's
+    bytes, so it never lands in the source tree and a changed checkpoint is exported anew."""
     try:
         import onnxruntime as ort
     except ImportError as err:
         raise ClassifierError("runtime 'onnx' needs the onnxruntime package") from err
-    onnx_path = checkpoint.with_suffix(".onnx")
-    if not os.access(checkpoint.parent, os.W_OK):  # e.g. the model shipped in site-packages
-        cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "semantic-explorer"
-        cache.mkdir(parents=True, exist_ok=True)
-        onnx_path = cache / onnx_path.name
-    if not onnx_path.exists() or onnx_path.stat().st_mtime < checkpoint.stat().st_mtime:
+    digest = hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:16]
+    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "semantic-explorer"
+    cache.mkdir(parents=True, exist_ok=True)
+    onnx_path = cache / f"{checkpoint.stem}-{digest}.onnx"
+    if not onnx_path.exists():
         export_onnx(net, info, onnx_path)
     options = ort.SessionOptions()
     options.intra_op_num_threads = threads

@@ -17,7 +17,7 @@ def test_tiny_protocol_writes_the_tables(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "eval"
-    methods = "cnn_views,svm,adaboost,colour_histogram"
+    methods = "cnn_views,cnn_views_pooled,svm,adaboost,colour_histogram"
     rc = main(
         [
             "evaluate",
@@ -38,7 +38,9 @@ def test_tiny_protocol_writes_the_tables(
     assert rc == 0
     assert "overall: cnn_views" in capsys.readouterr().out
     md = (out / "table1.md").read_text().splitlines()
-    assert md[0] == "| category | cnn_views | svm | adaboost | colour_histogram |"
+    assert md[0] == (
+        "| category | cnn_views | cnn_views_pooled | svm | adaboost | colour_histogram |"
+    )
     assert len(md) == 2 + len(CATEGORIES) + 1 and md[-1].startswith("| overall |")
     rows = list(csv.reader((out / "table1.csv").open()))
     assert len(rows) == 1 + len(CATEGORIES) + 1

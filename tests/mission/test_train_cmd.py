@@ -108,3 +108,35 @@ def test_bad_input_gives_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert rc != 0
     assert err[-1].startswith("semantic-explorer: error:") and expected in err[-1]
+
+
+def test_views_pooled_head_trains_saves_and_classifies(tmp_path: Path) -> None:
+    from _place_set import TINY_SOLVER
+
+    from perception.classifier.classifier import PlaceClassifier
+    from perception.classifier.dataset import load_manifest, read_rgb
+
+    data = tiny_place_set()
+    solver = tmp_path / "s.yaml"
+    solver.write_text(TINY_SOLVER)
+    model = tmp_path / "pooled.safetensors"
+    args = ["train", "--data", str(data), "--arch", "efficientnet_lite0"]
+    args += ["--input", "views_pooled", "--out", str(model), "--solver", str(solver)]
+    assert main([*args, "--augment", "0", "--val-fraction", "0.5"]) == 0
+    net, info = load_checkpoint(model)
+    assert info.input_mode == "views_pooled" and info.head_only and net.pooled
+    assert model.stat().st_size < 200_000
+    # the standardisation learnt from the training features is not the identity
+    assert not bool((net.head.scale == 1).all())  # type: ignore[union-attr]
+    record = load_manifest(data)[0]
+    result = PlaceClassifier(model).classify(views=[read_rgb(v) for v in record.views])
+    assert abs(result.probabilities.sum() - 1.0) < 1e-9 and result.label in CATEGORIES
+
+
+def test_views_pooled_refuses_a_network_trained_from_scratch(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["train", "--data", str(tiny_place_set()), "--arch", "alexnet"]
+    args += ["--input", "views_pooled", "--out", str(tmp_path / "m.safetensors")]
+    assert main(args) != 0
+    assert "views_pooled needs a frozen pretrained backbone, not alexnet" in capsys.readouterr().err

@@ -39,7 +39,7 @@ def test_head_only_checkpoint_round_trips(head_checkpoint: Path) -> None:
     assert info == _info()
     torch.manual_seed(0)
     original = PlaceNet("mobilenet_v2", len(CATEGORIES), pretrained=True)
-    assert torch.equal(net.head.weight, original.head.weight)
+    assert torch.equal(net.head.state_dict()["weight"], original.head.state_dict()["weight"])
     assert head_checkpoint.stat().st_size < 100_000  # the head alone, not the backbone
 
 
@@ -123,3 +123,57 @@ def test_a_checkpoint_with_another_class_list_is_refused(tmp_path: Path) -> None
 def test_unknown_architecture_is_named() -> None:
     with pytest.raises(ClassifierError, match="unknown architecture 'resnet'"):
         PlaceNet("resnet", 8, pretrained=False)
+
+
+@pytest.fixture(scope="module")
+def pooled_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    torch.manual_seed(1)
+    net = PlaceNet("mobilenet_v2", len(CATEGORIES), pretrained=True, pooled=True)
+    with torch.no_grad():  # a non-trivial standardisation, which must survive the file
+        net.head.centre.uniform_(0.0, 0.5)  # type: ignore[operator]
+        net.head.scale.uniform_(0.5, 2.0)  # type: ignore[operator]
+    path = tmp_path_factory.mktemp("model") / "pooled.safetensors"
+    save_checkpoint(net, _info(mode="views_pooled"), path)
+    return path
+
+
+def test_pooled_checkpoint_round_trips_with_its_standardisation(pooled_checkpoint: Path) -> None:
+    net, info = load_checkpoint(pooled_checkpoint)
+    assert info.input_mode == "views_pooled" and net.pooled
+    torch.manual_seed(1)
+    original = PlaceNet("mobilenet_v2", len(CATEGORIES), pretrained=True, pooled=True)
+    with torch.no_grad():
+        original.head.centre.uniform_(0.0, 0.5)  # type: ignore[operator]
+        original.head.scale.uniform_(0.5, 2.0)  # type: ignore[operator]
+    for key, value in original.head.state_dict().items():
+        assert torch.equal(net.head.state_dict()[key], value), key
+    assert pooled_checkpoint.stat().st_size < 200_000  # the head alone
+
+
+def test_pooled_model_classifies_the_views_mean_and_max_features(
+    pooled_checkpoint: Path,
+) -> None:
+    from perception.classifier.preprocess import to_batch
+
+    clf = PlaceClassifier(pooled_checkpoint)
+    views = _rng_views()
+    result = clf.classify(views=views)
+    with torch.inference_mode():
+        feats = clf.net.backbone(to_batch(views, ARCHITECTURES["mobilenet_v2"]))
+        z = torch.cat([feats.mean(0), feats.amax(0)])
+        z = (z - clf.net.head.centre) / clf.net.head.scale  # type: ignore[operator]
+        logits = clf.net.head.linear(z).double()  # type: ignore[operator]
+    expected = torch.softmax(logits, 0).numpy()
+    np.testing.assert_allclose(result.probabilities, expected, rtol=1e-5)
+    # the order of the views does not matter
+    shuffled = clf.classify(views=views[::-1])
+    np.testing.assert_allclose(shuffled.probabilities, result.probabilities, atol=1e-6)
+    with pytest.raises(ClassifierError, match="classifies views; none given"):
+        clf.classify(panorama=views[0])
+
+
+def test_pooled_onnx_runtime_agrees_with_torch(pooled_checkpoint: Path) -> None:
+    views = _rng_views(8, seed=3)
+    a = PlaceClassifier(pooled_checkpoint).classify(views=views).probabilities
+    b = PlaceClassifier(pooled_checkpoint, runtime="onnx").classify(views=views).probabilities
+    np.testing.assert_allclose(a, b, atol=1e-4)

@@ -98,3 +98,31 @@ def test_labels_must_match_samples() -> None:
             SolverConfig(),
             np.random.default_rng(0),
         )
+
+
+def test_pooled_head_learns_what_only_one_view_shows() -> None:
+    """Class k places have one view (of 8, at a random position) with feature k raised and
+    seven alike: the max over views keeps it, so the pooled head names every place."""
+    from perception.classifier.feature_cache import fit_pooled_head, place_log_probabilities
+
+    rng = np.random.default_rng(1)
+
+    def places(n_per_class: int) -> tuple[np.ndarray, np.ndarray]:
+        labels = np.repeat(np.arange(8), n_per_class)
+        feats = rng.uniform(0.0, 1.0, (labels.size, 8, 16)).astype(np.float32)
+        feats[np.arange(labels.size), rng.integers(0, 8, labels.size), labels] += 3.0
+        return feats, labels
+
+    train, train_labels = places(30)
+    test, test_labels = places(10)
+    solver = SolverConfig(base_lr=0.05, stepsize=300, max_iter=400, test_interval=400)
+    head, curves = fit_pooled_head(train[None], train_labels, solver, rng)
+    pred = place_log_probabilities(head, test, "views_pooled").argmax(axis=1)
+    assert float((pred == test_labels).mean()) >= 0.95
+    # standardisation is stored in the head: pooled training features have mean 0, std 1
+    pooled = head.pool(torch.from_numpy(train))
+    z = ((pooled - head.centre) / head.scale).numpy()
+    np.testing.assert_allclose(z.mean(axis=0), 0.0, atol=1e-4)
+    np.testing.assert_allclose(z.std(axis=0), 1.0, atol=1e-3)
+    with pytest.raises(ClassifierError, match="labels for"):
+        fit_pooled_head(train[None], train_labels[:-1], solver, rng)
