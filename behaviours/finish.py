@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import py_trees
 from py_trees.common import Access, Status
 
 from behaviours import keys
-from behaviours.ports import Recorder
+from behaviours.robot_behaviour import RecordingBehaviour
 
 
 class ClearFailure(py_trees.behaviour.Behaviour):
@@ -25,7 +23,7 @@ class ClearFailure(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-class FinishMission(py_trees.behaviour.Behaviour):
+class FinishMission(RecordingBehaviour):
     """Set MISSION_TERMINATION from EXPLORE_EXHAUSTED (the reason no frontier is left) and
     give the Recorder from setup() the final blackboard. Reads EXPLORE_EXHAUSTED; writes
     MISSION_TERMINATION. SUCCESS."""
@@ -35,17 +33,8 @@ class FinishMission(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.EXPLORE_EXHAUSTED, access=Access.READ)
         self.bb.register_key(key=keys.MISSION_TERMINATION, access=Access.WRITE)
-        self.recorder: Recorder | None = None
-
-    def setup(self, **kwargs: Any) -> None:
-        recorder = kwargs.get("recorder")
-        if not isinstance(recorder, Recorder):
-            raise TypeError(f"{self.name}: setup() needs recorder=..., got {recorder!r}")
-        self.recorder = recorder
 
     def update(self) -> Status:
-        if self.recorder is None:
-            raise RuntimeError(f"behaviour {self.name!r} was ticked before setup(recorder=...)")
         reason = self.bb.get(keys.EXPLORE_EXHAUSTED) or "no_frontiers"
         self.bb.set(keys.MISSION_TERMINATION, reason)
         self.recorder.mission_finished(dict(py_trees.blackboard.Blackboard.storage))

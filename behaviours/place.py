@@ -9,7 +9,8 @@ import py_trees
 from py_trees.common import Access, Status
 
 from behaviours import keys
-from behaviours.ports import ObservedPlace, PlaceClassifierPort, Recorder
+from behaviours.ports import ObservedPlace, PlaceClassifierPort
+from behaviours.robot_behaviour import RecordingBehaviour, needs
 from mapping.semantic import PlaceObservation
 from mapping.semantic_map import build_semantic_map
 from perception.errors import PerceptionError
@@ -64,10 +65,7 @@ class ClassifyPlace(py_trees.behaviour.Behaviour):
         self.classifier: PlaceClassifierPort | None = None
 
     def setup(self, **kwargs: Any) -> None:
-        classifier = kwargs.get("classifier")
-        if not isinstance(classifier, PlaceClassifierPort):
-            raise TypeError(f"{self.name}: setup() needs classifier=..., got {classifier!r}")
-        self.classifier = classifier
+        self.classifier = needs(kwargs, "classifier", PlaceClassifierPort, self.name)
 
     def update(self) -> Status:
         if self.classifier is None:
@@ -115,7 +113,7 @@ class AnnotateMap(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-class RecordPlace(py_trees.behaviour.Behaviour):
+class RecordPlace(RecordingBehaviour):
     """Hand the finished place and a snapshot of the blackboard to the Recorder from setup(),
     and count it. Reads the PLACE_* keys; writes PLACE_COUNT. SUCCESS. Instant."""
 
@@ -131,17 +129,8 @@ class RecordPlace(py_trees.behaviour.Behaviour):
         ):
             self.bb.register_key(key=key, access=Access.READ)
         self.bb.register_key(key=keys.PLACE_COUNT, access=Access.WRITE)
-        self.recorder: Recorder | None = None
-
-    def setup(self, **kwargs: Any) -> None:
-        recorder = kwargs.get("recorder")
-        if not isinstance(recorder, Recorder):
-            raise TypeError(f"{self.name}: setup() needs recorder=..., got {recorder!r}")
-        self.recorder = recorder
 
     def update(self) -> Status:
-        if self.recorder is None:
-            raise RuntimeError(f"behaviour {self.name!r} was ticked before setup(recorder=...)")
         index = self.bb.get(keys.PLACE_COUNT) if self.bb.exists(keys.PLACE_COUNT) else 0
         frames = tuple(self.bb.get(keys.PLACE_VIEWS))
         result = self.bb.get(keys.PLACE_CLASSIFICATION)

@@ -1,5 +1,5 @@
-"""The base class of behaviours that use the robot: the ports arrive in `setup(robot=...)`,
-so a tree can be built and rendered with no robot at all."""
+"""Base classes of behaviours that need middleware — the robot's ports, the recorder — which
+arrive in `setup(robot=..., recorder=...)`, so a tree can be built and rendered without them."""
 
 from __future__ import annotations
 
@@ -7,7 +7,16 @@ from typing import Any
 
 import py_trees
 
-from behaviours.ports import RobotPorts
+from behaviours.ports import Recorder, RobotPorts
+
+
+def needs(kwargs: dict[str, Any], key: str, kind: type, owner: str) -> Any:
+    """`kwargs[key]` when it is a `kind` (a class or a runtime-checkable Protocol); a TypeError
+    naming the behaviour and the value else."""
+    value = kwargs.get(key)
+    if not isinstance(value, kind):
+        raise TypeError(f"{owner}: setup() needs {key}=..., got {value!r}")
+    return value
 
 
 class RobotBehaviour(py_trees.behaviour.Behaviour):
@@ -18,10 +27,7 @@ class RobotBehaviour(py_trees.behaviour.Behaviour):
         self._robot: RobotPorts | None = None
 
     def setup(self, **kwargs: Any) -> None:
-        robot = kwargs.get("robot")
-        if not isinstance(robot, RobotPorts):
-            raise TypeError(f"{self.name}: setup() needs robot=RobotPorts(...), got {robot!r}")
-        self._robot = robot
+        self._robot = needs(kwargs, "robot", RobotPorts, self.name)
 
     @property
     def robot(self) -> RobotPorts:
@@ -29,3 +35,21 @@ class RobotBehaviour(py_trees.behaviour.Behaviour):
         if self._robot is None:
             raise RuntimeError(f"behaviour {self.name!r} was ticked before setup(robot=...)")
         return self._robot
+
+
+class RecordingBehaviour(py_trees.behaviour.Behaviour):
+    """A behaviour that hands results to `self.recorder`, given as `setup(recorder=...)`."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self._recorder: Recorder | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        self._recorder = needs(kwargs, "recorder", Recorder, self.name)
+
+    @property
+    def recorder(self) -> Recorder:
+        """The recorder; a RuntimeError names the behaviour when setup() was skipped."""
+        if self._recorder is None:
+            raise RuntimeError(f"behaviour {self.name!r} was ticked before setup(recorder=...)")
+        return self._recorder

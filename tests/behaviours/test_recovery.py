@@ -65,5 +65,5 @@ def test_guard_reports_bumps_and_stuck_drives() -> None:
 def test_a_robot_behaviour_ticked_without_setup_names_itself() -> None:
     with pytest.raises(RuntimeError, match="'Wait' was ticked before setup"):
         wait(1.0).tick_once()
-    with pytest.raises(TypeError, match="needs robot=RobotPorts"):
+    with pytest.raises(TypeError, match=r"Wait: setup\(\) needs robot=\.\.\., got .not a robot."):
         wait(1.0).setup(robot="not a robot")
