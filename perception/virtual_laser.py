@@ -131,6 +131,15 @@ class VirtualLaser:
         dirs = mount.rotation_base_from_optical() @ rays_optical
         self._dir = dirs.astype(np.float32)  # (3, H·W), base frame, per metre of depth
         self._origin = mount.translation_m().astype(np.float32)  # (3,) [m]
+        # Pixels looking down whose sight line meets the floor within the depth range: they
+        # cannot read 0 for being too far (see `near_blocked`). Fixed by the geometry.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            floor_depth = -self._origin[2] / self._dir[2]  # optical depth at which z = 0
+        self._floor_in_range = (
+            (self._dir[2] < 0.0)
+            & (floor_depth >= self.params.range_min_m)
+            & (floor_depth <= self.params.range_max_m)
+        )
 
     def points_base(self, depth_m: np.ndarray) -> np.ndarray:
         """(H·W, 3) float32 base-frame points [m] of every pixel (NaN/0 depth give junk rows)."""
@@ -214,15 +223,10 @@ class VirtualLaser:
         surface nearer than range_min (a chair seat, a door leaf seen edge-on) — exactly what
         a camera cannot range and a robot must not drive into.
         """
-        p = self.params
         d = self._checked(depth_m).reshape(-1)
-        down = self._dir[2] < 0.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            floor_depth = -self._origin[2] / self._dir[2]  # optical depth at which z = 0
         invalid = ~(d > 0.0) | ~np.isfinite(d)
-        suspect = np.flatnonzero(
-            invalid & down & (floor_depth >= p.range_min_m) & (floor_depth <= p.range_max_m)
-        )
+        suspect = np.flatnonzero(invalid & self._floor_in_range)
+        p = self.params
         angle = np.arctan2(self._dir[1, suspect], self._dir[0, suspect])
         inside = (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
         index = np.floor((angle[inside] - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)

@@ -161,9 +161,8 @@ def fit_pooled_head(
     x = (pooled - centre) / scale
     y = np.broadcast_to(labels[None, :], (c, p)).reshape(-1)
 
-    def evaluate_linear(_: torch.nn.Module) -> float:
-        assert evaluate is not None
-        return evaluate(head)
+    # train_head fits head.linear; the test accuracy is of the whole head, standardisation too.
+    evaluate_linear = None if evaluate is None else (lambda _: evaluate(head))
 
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # as in fit_head: a small layer, and threads spin-wait
@@ -174,7 +173,7 @@ def fit_pooled_head(
             y,
             solver,
             rng,
-            evaluate=evaluate_linear if evaluate is not None else None,
+            evaluate=evaluate_linear,
             progress=progress,
         )
     finally:
