@@ -8,7 +8,7 @@ ROBOT_PATH = "/robot/path"  # list[tuple[float, float]], positions driven throug
 ROBOT_BUMPED = "/robot/bumped"  # bool, the bumper as last read
 
 # Sensing
-SENSOR_FRAME = "/sensors/frame"  # perception.sensors.RgbdFrame, the latest
+SENSOR_FRAME = "/sensors/frame"  # perception.sensors.DepthFrame, the latest sensing frame
 SENSOR_SCAN = "/sensors/scan"  # perception.sensors.LaserScan, virtual scan of that frame
 
 # Maps

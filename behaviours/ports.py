@@ -12,7 +12,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from mapping.geometry import Odometry, Pose2D
-from perception.sensors import RgbdFrame
+from perception.sensors import DepthFrame, RgbdFrame
 
 
 @runtime_checkable
@@ -21,6 +21,10 @@ class Camera(Protocol):
 
     def capture(self) -> RgbdFrame:
         """The latest RGB-D frame (rgb uint8 H×W×3, depth float32 [m], 0 = invalid)."""
+        ...
+
+    def capture_depth(self) -> DepthFrame:
+        """The latest depth image for sensing, every tick (may be smaller than capture()'s)."""
         ...
 
 

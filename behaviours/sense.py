@@ -48,7 +48,8 @@ class IntegrateDepth(RobotBehaviour):
     stands next to. `band_m` = (min_height, max_height) of the points that make the scan
     [m]: the paper slices at 0.28 m, which misses chair seats and table edges the robot then
     drives into, so the mission's default band spans the robot's height. `occupancy` is the
-    inverse sensor model of a new grid. Always SUCCESS.
+    inverse sensor model of a new grid. SUCCESS, or FAILURE when the camera's depth frames
+    are not exact up to the band's top (DepthFrame.exact_below_m).
     """
 
     def __init__(
@@ -71,7 +72,13 @@ class IntegrateDepth(RobotBehaviour):
         self._laser: VirtualLaser | None = None
 
     def update(self) -> Status:
-        frame = self.robot.camera.capture()
+        frame = self.robot.camera.capture_depth()
+        if frame.exact_below_m < self.band_m[1]:
+            self.feedback_message = (
+                f"the camera's depth frames are exact only below {frame.exact_below_m} m, "
+                f"under the top of the laser band {self.band_m[1]} m"
+            )
+            return Status.FAILURE
         if (
             self._laser is None
             or self._laser.intrinsics != frame.intrinsics

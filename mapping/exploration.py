@@ -20,6 +20,7 @@ from mapping.frontiers import (
     Hysteresis,
     ScoredFrontier,
     find_frontiers,
+    open_unknown,
     score_frontiers,
     select_goal,
 )
@@ -71,7 +72,10 @@ def choose_goal(
     costmap = build_costmap_of(grid, params)
     robot_xy = (robot.x_m, robot.y_m)
     wave = cost_to_go(costmap, robot_xy)
-    free, unknown = grid.free_mask(), grid.unknown_mask()
+    free = grid.free_mask()
+    unknown = open_unknown(
+        grid.unknown_mask(), grid.geometry.resolution_m, params.frontiers.min_unknown_area_m2
+    )
     frontiers = find_frontiers(free, unknown, costmap, np.isfinite(wave), params.frontiers)
     scored = score_frontiers(
         frontiers,

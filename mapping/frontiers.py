@@ -36,6 +36,10 @@ class FrontierParams:
     utility_lambda [m² per m]: U = gain_m2 − utility_lambda · path_cost_m, i.e. how many square
     metres of newly seen space are worth one extra metre of travel.
     potential_scale, gain_scale: explore_lite's weights (defaults 3.0 and 1.0 in m-explore-ros2).
+    min_unknown_area_m2 [m²]: unknown regions (8-connected) smaller than this are pockets — the
+    inside of furniture, the gap behind a cabinet, a corner no view reaches — not unexplored
+    space, so they make no frontier and add no gain (every strategy sees the same frontiers).
+    min_gain_m2 [m²]: the utility strategy drops frontiers whose sweep would reveal less.
     """
 
     min_size_m: float = 0.75
@@ -44,9 +48,12 @@ class FrontierParams:
     utility_lambda: float = 1.0
     potential_scale: float = 3.0
     gain_scale: float = 1.0
+    min_unknown_area_m2: float = 1.0
+    min_gain_m2: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda"):
+        names = ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda")
+        for name in (*names, "min_unknown_area_m2", "min_gain_m2"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"frontier parameter {name} {value} must be finite and ≥ 0")
@@ -81,6 +88,19 @@ class ScoredFrontier:
     path_cost_m: float
     gain_m2: float
     score: float
+
+
+def open_unknown(unknown: np.ndarray, resolution_m: float, min_area_m2: float) -> np.ndarray:
+    """(H, W) bool: the unknown cells of 8-connected unknown regions of at least
+    `min_area_m2` [m²]; smaller regions are pockets no sweep can or need see into."""
+    unknown = np.asarray(unknown, dtype=bool)
+    labels, n = ndimage.label(unknown, structure=_EIGHT)
+    if n == 0:
+        return unknown
+    area_m2 = np.bincount(labels.ravel(), minlength=n + 1) * resolution_m**2
+    big = area_m2 >= min_area_m2
+    big[0] = False
+    return big[labels]
 
 
 def frontier_mask(free: np.ndarray, unknown: np.ndarray) -> np.ndarray:
@@ -258,7 +278,8 @@ def score_frontiers(
     """Score every frontier with the named strategy, best first.
 
     path_cost_m: (H, W) float64 from astar.cost_to_go (one wavefront costs every goal).
-    Frontiers whose goal has an infinite path cost are left out.
+    Frontiers whose goal has an infinite path cost are left out, and for `utility` those
+    whose gain is under params.min_gain_m2.
     """
     if strategy not in STRATEGIES:
         raise MappingError(f"unknown frontier strategy {strategy!r}; expected one of {STRATEGIES}")
@@ -271,6 +292,8 @@ def score_frontiers(
             continue
         if strategy == "utility":
             gain = information_gain_m2(f.goal_xy_m, unknown, occupied, geometry, p.sensor_range_m)
+            if gain < p.min_gain_m2:
+                continue
             score = gain - p.utility_lambda * cost
         elif strategy == "nearest":
             gain = 0.0

@@ -105,11 +105,34 @@ class RgbdFrame:
             raise SensorDataError(
                 f"rgb must be uint8 of shape {(h, w, 3)}, got {self.rgb.dtype} {self.rgb.shape}"
             )
-        if self.depth_m.dtype != np.float32 or self.depth_m.shape != (h, w):
-            raise SensorDataError(
-                f"depth must be float32 of shape {(h, w)}, "
-                f"got {self.depth_m.dtype} {self.depth_m.shape}"
-            )
+        _check_depth(self.depth_m, h, w)
+
+
+@dataclass(frozen=True, eq=False)
+class DepthFrame:
+    """One depth image for sensing (the virtual laser), possibly smaller than the RGB-D views.
+
+    depth_m: (H, W) float32, metres along the optical axis, 0 where invalid. `stamp_s` is the
+    capture time on the backend's clock [s]. exact_below_m [m, above the floor]: the image is
+    exact for every surface below this height; a backend may leave out what lies wholly above
+    it (the simulator does, to render faster), inf when nothing is left out.
+    """
+
+    depth_m: np.ndarray
+    intrinsics: CameraIntrinsics
+    mount: CameraMount
+    stamp_s: float
+    exact_below_m: float = math.inf
+
+    def __post_init__(self) -> None:
+        _check_depth(self.depth_m, self.intrinsics.height, self.intrinsics.width)
+
+
+def _check_depth(depth_m: np.ndarray, h: int, w: int) -> None:
+    if depth_m.dtype != np.float32 or depth_m.shape != (h, w):
+        raise SensorDataError(
+            f"depth must be float32 of shape {(h, w)}, got {depth_m.dtype} {depth_m.shape}"
+        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,7 +9,7 @@ import numpy as np
 
 from behaviours.ports import RobotPorts
 from mapping.geometry import Odometry, Pose2D
-from perception.sensors import CameraIntrinsics, CameraMount, RgbdFrame
+from perception.sensors import CameraIntrinsics, CameraMount, DepthFrame, RgbdFrame
 
 
 class FakeRobot:
@@ -54,6 +54,10 @@ class FakeRobot:
         intr = CameraIntrinsics.from_fov(32, 24, 58.0)
         rgb = np.full((24, 32, 3), self.frames_taken, np.uint8)
         return RgbdFrame(rgb, np.ones((24, 32), np.float32), intr, CameraMount(), self.time_s)
+
+    def capture_depth(self) -> DepthFrame:
+        intr = CameraIntrinsics.from_fov(32, 24, 58.0)
+        return DepthFrame(np.ones((24, 32), np.float32), intr, CameraMount(), self.time_s)
 
     def advance(self, dt_s: float = 0.1) -> None:
         self.time_s += dt_s

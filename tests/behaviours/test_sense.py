@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import py_trees
 from fakes import FakeRobot
@@ -10,16 +12,18 @@ from py_trees.common import Access, Status
 from behaviours import keys
 from behaviours.sense import IntegrateDepth, UpdatePose
 from mapping.geometry import Pose2D
-from perception.sensors import CameraIntrinsics, CameraMount, RgbdFrame
+from perception.sensors import CameraIntrinsics, CameraMount, DepthFrame
 
 
 class WallCamera(FakeRobot):
     """A level camera 0.5 m up in front of a wall 2 m ahead (depth along the optical axis)."""
 
-    def capture(self) -> RgbdFrame:
+    exact_below_m = math.inf
+
+    def capture_depth(self) -> DepthFrame:
         intr = CameraIntrinsics.from_fov(64, 48, 58.0)
         depth = np.full((48, 64), 2.0, np.float32)
-        return RgbdFrame(np.full((48, 64, 3), 90, np.uint8), depth, intr, CameraMount(), 0.0)
+        return DepthFrame(depth, intr, CameraMount(), 0.0, self.exact_below_m)
 
 
 def test_pose_sets_start_and_path() -> None:
@@ -50,3 +54,16 @@ def test_depth_of_a_wall_marks_the_wall_and_clears_before_it() -> None:
     assert grid.occupied_mask()[wall[0], wall[1]]
     assert grid.free_mask()[before[0], before[1]]
     assert "beams integrated" in leaf.feedback_message
+
+
+def test_depth_frames_not_exact_up_to_the_band_top_fail_with_the_heights() -> None:
+    robot = WallCamera()
+    robot.exact_below_m = 0.4
+    writer = py_trees.blackboard.Client(name="w")
+    writer.register_key(key=keys.ROBOT_POSE, access=Access.WRITE)
+    writer.set(keys.ROBOT_POSE, Pose2D(0.0, 0.0, 0.0))
+    leaf = IntegrateDepth(band_m=(0.08, 0.55))
+    leaf.setup(robot=robot.ports())
+    leaf.tick_once()
+    assert leaf.status == Status.FAILURE
+    assert "0.4 m" in leaf.feedback_message and "0.55 m" in leaf.feedback_message

@@ -7,7 +7,9 @@ thread (EGL contexts belong to their thread); close the backend to free it.
 
 from __future__ import annotations
 
+import math
 from types import TracebackType
+from typing import Any
 
 import numpy as np
 
@@ -15,14 +17,20 @@ from mapping.geometry import Odometry, Pose2D
 from mission.backends.sim.camera import DEFAULT_SIZE, DepthNoise, RgbdCamera, load_model
 from mission.backends.sim.robot import DiffDriveRobot, DriveLimits, OdometryNoise
 from mission.backends.sim.scene import build_scene
-from mission.backends.sim.world import World
-from perception.sensors import RgbdFrame
+from mission.backends.sim.world import ROBOT_HEIGHT_M, World
+from perception.sensors import DepthFrame, RgbdFrame
+
+SENSE_SIZE = (160, 120)
+"""Size (width, height) [px] of the sensing depth frames: 0.36° a column, 2 cm at 3.5 m."""
 
 
 class SimBackend:
     """A simulated TurtleBot2 with an Xtion in `world`, starting at `world.start`.
 
     `rng` drives the optional depth and odometry noise (needed when either is given).
+    `capture()` gives width×height RGB-D views; `capture_depth()` gives the sensing frames,
+    sense_width×sense_height depth only, exact below ROBOT_HEIGHT_M (the camera module
+    leaves out what cannot change them).
     """
 
     def __init__(
@@ -31,6 +39,8 @@ class SimBackend:
         *,
         width: int = DEFAULT_SIZE[0],
         height: int = DEFAULT_SIZE[1],
+        sense_width: int = SENSE_SIZE[0],
+        sense_height: int = SENSE_SIZE[1],
         limits: DriveLimits | None = None,
         depth_noise: DepthNoise | None = None,
         odometry_noise: OdometryNoise | None = None,
@@ -46,9 +56,12 @@ class SimBackend:
             rng=rng,
         )
         self._size = (width, height)
+        self._sense_size = (sense_width, sense_height)
         self._depth_noise = depth_noise
         self._rng = rng
+        self._model: Any = None
         self._camera: RgbdCamera | None = None
+        self._sensing: RgbdCamera | None = None
 
     # Camera
     def capture(self) -> RgbdFrame:
@@ -57,18 +70,32 @@ class SimBackend:
         camera.set_pose(self.robot.pose)
         return camera.render(self.robot.time_s)
 
+    def capture_depth(self) -> DepthFrame:
+        """A depth frame for sensing from the robot's true pose, stamped with the time."""
+        if self._sensing is None:
+            self._sensing = self._new_camera(self._sense_size, exact_below_m=ROBOT_HEIGHT_M)
+        self._sensing.set_pose(self.robot.pose)
+        return self._sensing.render_depth(self.robot.time_s)
+
     def _ensure_camera(self) -> RgbdCamera:
         if self._camera is None:
-            width, height = self._size
-            scene = build_scene(self.world, max_size=(max(width, 640), max(height, 480)))
-            self._camera = RgbdCamera(
-                load_model(scene),
-                width=width,
-                height=height,
-                depth_noise=self._depth_noise,
-                rng=self._rng,
-            )
+            self._camera = self._new_camera(self._size)
         return self._camera
+
+    def _new_camera(self, size: tuple[int, int], exact_below_m: float = math.inf) -> RgbdCamera:
+        """A camera on the one compiled scene (built on first use)."""
+        if self._model is None:
+            (w, h), (sw, sh) = self._size, self._sense_size
+            scene = build_scene(self.world, max_size=(max(640, w, sw), max(480, h, sh)))
+            self._model = load_model(scene)
+        return RgbdCamera(
+            self._model,
+            width=size[0],
+            height=size[1],
+            depth_noise=self._depth_noise,
+            rng=self._rng,
+            exact_below_m=exact_below_m,
+        )
 
     # Base
     def command_velocity(self, linear_mps: float, angular_radps: float) -> None:
@@ -109,9 +136,10 @@ class SimBackend:
 
     def close(self) -> None:
         """Free the renderer (idempotent)."""
-        if self._camera is not None:
-            self._camera.close()
-            self._camera = None
+        for camera in (self._camera, self._sensing):
+            if camera is not None:
+                camera.close()
+        self._camera = self._sensing = None
 
     def __enter__(self) -> SimBackend:
         return self

@@ -3,6 +3,11 @@
 Images are 320×240 by default (640×480 available) with a 58° horizontal field of view and
 square pixels; depth is metric along the optical axis, 0 outside 0.8–3.5 m, with optional
 range-dependent noise. A renderer belongs to the thread that created it (EGL's rule).
+
+Depth-only frames for sensing (`render_depth`) may leave out the static geoms that cannot
+change any depth they report: those wholly above the camera and the height that must stay
+exact (a sight line from the camera to a lower point stays below both), and those wholly
+beyond the depth range. Software GL pays per geom, so this halves a sensing frame's cost.
 """
 
 from __future__ import annotations
@@ -25,11 +30,15 @@ from perception.sensors import (
     XTION_HFOV_DEG,
     CameraIntrinsics,
     CameraMount,
+    DepthFrame,
     RgbdFrame,
 )
 
 DEFAULT_SIZE = (320, 240)
 """Default image size (width, height) [px]."""
+
+_HIDDEN_GROUP = 5
+"""Geom group of the geoms a depth-only frame leaves out (MuJoCo draws groups 0–2 by default)."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +83,9 @@ class RgbdCamera:
     """Renders `RgbdFrame`s of a compiled scene from the robot's camera.
 
     `model`: a `mujoco.MjModel` from `load_model`; the robot is placed with `set_pose`.
-    `depth_noise` needs `rng`. Close it (or use `with`) to free the GL context.
+    `depth_noise` needs `rng`. exact_below_m [m]: `render_depth` may leave out what cannot
+    change a depth below this height (module docstring); inf leaves out only what is beyond
+    the depth range. Close it (or use `with`) to free the GL context.
     """
 
     def __init__(
@@ -88,6 +99,7 @@ class RgbdCamera:
         mount: CameraMount = DEFAULT_MOUNT,
         depth_noise: DepthNoise | None = None,
         rng: np.random.Generator | None = None,
+        exact_below_m: float = math.inf,
     ) -> None:
         self._mujoco: ModuleType = import_mujoco()
         mujoco = self._mujoco
@@ -116,6 +128,9 @@ class RgbdCamera:
         self._apply_optics()
         self._data = mujoco.MjData(model)
         mujoco.mj_forward(model, self._data)
+        self.exact_below_m = exact_below_m
+        self._groups = model.geom_group.copy()
+        self._cull_static(max(exact_below_m, mount.z_m))
         self._thread = threading.get_ident()
         # One render pass gives both colour and depth buffers, so this drives MuJoCo's
         # renderer directly instead of mujoco.Renderer (which renders twice for RGB-D).
@@ -155,6 +170,25 @@ class RgbdCamera:
         self._c_coef = float(np.float32(-0.5) * c_coef - np.float32(0.5))
         self._d_coef = float(np.float32(-0.5) * d_coef)
 
+    def _cull_static(self, above_m: float) -> None:
+        """Precompute, for the static geoms (the world body's), which lie wholly above
+        `above_m` and each one's horizontal centre and bounding radius [m]."""
+        m, d = self._model, self._data
+        static = m.geom_bodyid == 0
+        rot = d.geom_xmat.reshape(-1, 3, 3)
+        aabb = m.geom_aabb.reshape(-1, 6)
+        centre = d.geom_xpos + np.einsum("gij,gj->gi", rot, aabb[:, :3])
+        half = np.einsum("gij,gj->gi", np.abs(rot), aabb[:, 3:])
+        self._high = static & (centre[:, 2] - half[:, 2] > above_m)
+        self._static = static & (m.geom_type != self._mujoco.mjtGeom.mjGEOM_PLANE)
+        self._centre_xy = centre[:, :2]
+        self._reach_m = np.hypot(half[:, 0], half[:, 1])
+        # A point seen in a corner pixel is this many times farther than its optical depth:
+        # nearer than this times the depth range, a geom may still be in range.
+        i = self.intrinsics
+        corner = math.hypot(1.0, i.width / 2.0 / i.fx, i.height / 2.0 / i.fy)
+        self._cull_range_m = self.depth_range_m[1] * corner
+
     def _apply_optics(self) -> None:
         self._model.cam_fovy[self._cam_id] = self._fovy_deg
         self._model.cam_pos[self._cam_id] = self._cam_pos
@@ -171,6 +205,25 @@ class RgbdCamera:
 
     def render(self, stamp_s: float = 0.0) -> RgbdFrame:
         """One RGB-D frame at the current pose, stamped `stamp_s` [s]."""
+        self._draw(self._groups)
+        self._mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
+        # GL rows run bottom-up.
+        rgb = np.ascontiguousarray(self._rgb[::-1])
+        return RgbdFrame(rgb, self._depth(), self.intrinsics, self.mount, float(stamp_s))
+
+    def render_depth(self, stamp_s: float = 0.0) -> DepthFrame:
+        """A depth-only frame at the current pose, stamped `stamp_s` [s], drawn without the
+        geoms that cannot change it (module docstring)."""
+        cam_xy = self._data.cam_xpos[self._cam_id, :2]
+        dist = np.hypot(*(self._centre_xy - cam_xy).T) - self._reach_m
+        hidden = self._high | (self._static & (dist > self._cull_range_m))
+        self._draw(np.where(hidden, _HIDDEN_GROUP, self._groups))
+        self._mujoco.mjr_readPixels(None, self._zbuf, self._rect, self._con)
+        return DepthFrame(
+            self._depth(), self.intrinsics, self.mount, float(stamp_s), self.exact_below_m
+        )
+
+    def _draw(self, groups: np.ndarray) -> None:
         if self._closed:
             raise RenderError("the camera was closed")
         if threading.get_ident() != self._thread:
@@ -178,6 +231,7 @@ class RgbdCamera:
         mujoco = self._mujoco
         self._gl.make_current()
         self._apply_optics()
+        self._model.geom_group[:] = groups
         mujoco.mj_camlight(self._model, self._data)
         mujoco.mjv_updateScene(
             self._model,
@@ -189,9 +243,10 @@ class RgbdCamera:
             self._scene,
         )
         mujoco.mjr_render(self._rect, self._scene, self._con)
-        mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
+
+    def _depth(self) -> np.ndarray:
+        """Metric depth [m] from the depth buffer, noise added, 0 outside the range."""
         # GL rows run bottom-up.
-        rgb = np.ascontiguousarray(self._rgb[::-1])
         depth = (self._d_coef / (self._zbuf[::-1].astype(np.float64) + self._c_coef)).astype(
             np.float32
         )
@@ -201,7 +256,7 @@ class RgbdCamera:
             )
         lo, hi = self.depth_range_m
         depth[(depth < lo) | (depth > hi) | ~np.isfinite(depth)] = 0.0
-        return RgbdFrame(rgb, depth, self.intrinsics, self.mount, float(stamp_s))
+        return depth
 
     def close(self) -> None:
         """Free the GL context (idempotent)."""

@@ -196,3 +196,35 @@ def test_osmesa_takes_over_when_egl_cannot_start() -> None:
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "osmesa"
+
+
+def test_depth_frames_equal_the_full_render_below_their_exact_height() -> None:
+    # The default building: shelves, tables and wall decor above 0.55 m and rooms beyond the
+    # range are left out of depth frames; nothing a point below 0.55 m shows may change.
+    from mission.backends.sim.worldspec import load_world
+    from perception.virtual_laser import VirtualLaser
+
+    world = load_world("default")
+    model = load_model(build_scene(world))
+    rng = np.random.default_rng(5)
+    free = np.argwhere(world.reachable_free)
+    with RgbdCamera(model) as full, RgbdCamera(model, exact_below_m=0.55) as culled:
+        laser = VirtualLaser(full.intrinsics, full.mount)
+        for r, c in free[rng.choice(len(free), 12, replace=False)]:
+            x, y = world.geometry.cell_to_world(int(r), int(c))
+            pose = Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+            full.set_pose(pose)
+            culled.set_pose(pose)
+            reference = full.render().depth_m
+            depth = culled.render_depth().depth_m
+            z = laser.points_base(reference)[:, 2].reshape(reference.shape)
+            low = (reference > 0) & (z <= 0.55)
+            np.testing.assert_array_equal(depth[low], reference[low])
+            # What changed was above 0.55 m, or out of range, in both renders.
+            changed = depth != reference
+            z_now = laser.points_base(depth)[:, 2].reshape(depth.shape)
+            assert np.all((z[changed] > 0.55) | (reference[changed] == 0))
+            assert np.all((z_now[changed] > 0.55) | (depth[changed] == 0))
+            # The views camera on the same model draws everything again afterwards.
+            np.testing.assert_array_equal(full.render().depth_m, reference)
+        assert culled.render_depth().exact_below_m == 0.55
