@@ -23,6 +23,7 @@ from mapping.frontiers import (
     frontier_clusters,
     frontier_mask,
     information_gain_m2,
+    open_unknown,
     score_frontiers,
     select_goal,
 )
@@ -119,6 +120,38 @@ def test_strategies_rank_as_defined() -> None:
         assert s.gain_m2 > 0
     with pytest.raises(MappingError, match="'greedy'"):
         score_frontiers(fr, "greedy", robot, wave, unk, occ, geo)
+
+
+def test_unknown_pockets_make_no_frontier_and_open_space_does() -> None:
+    free, occ, unk, geo = _corridor_world()
+    # A 0.5 m x 0.5 m pocket behind furniture in the room, walled by the furniture's faces.
+    unk[25:35, 70:80] = True
+    pocket = np.zeros_like(unk)
+    pocket[25:35, 70:80] = True
+    free &= ~pocket
+    kept = open_unknown(unk, RES, 1.0)
+    assert not kept[pocket].any()
+    assert kept[:, :40].all() and kept[:, 120:].all()  # the open ends stay unknown space
+    assert open_unknown(unk, RES, 0.2)[pocket].all()  # 0.25 m² counts under a 0.2 m² floor
+    mask = frontier_mask(free, kept)
+    assert not mask[24:36, 69:81].any()
+    assert mask[20:40, 40].any() and mask[20:40, 119].any()
+
+
+def test_utility_drops_frontiers_with_too_little_to_see() -> None:
+    free, occ, unk, geo = _corridor_world()
+    cm = build_costmap(occ, unk, geo)
+    robot = (4.0, 1.5)
+    wave = cost_to_go(cm, robot)
+    fr = find_frontiers(free, unk, cm, np.isfinite(wave))
+    gains = [s.gain_m2 for s in score_frontiers(fr, "utility", robot, wave, unk, occ, geo)]
+    assert len(gains) == 2
+    floor = (min(gains) + max(gains)) / 2
+    params = FrontierParams(min_gain_m2=floor)
+    kept = score_frontiers(fr, "utility", robot, wave, unk, occ, geo, params)
+    assert [s.gain_m2 for s in kept] == [max(gains)]
+    # The peers score without a gain, so the floor does not apply to them.
+    assert len(score_frontiers(fr, "nearest", robot, wave, unk, occ, geo, params)) == 2
 
 
 def _scored(x: float, score: float) -> ScoredFrontier:
