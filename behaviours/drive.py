@@ -1,5 +1,5 @@
-"""DrivePath: follow the planned path with regulated pure pursuit until arrival, a bump or
-being stuck."""
+"""DrivePath: follow the planned path with regulated pure pursuit until arrival, a bump,
+being stuck, or no way ahead clear of the mapped obstacles."""
 
 from __future__ import annotations
 
@@ -9,16 +9,19 @@ from py_trees.common import Access, Status
 from behaviours import keys
 from behaviours.robot_behaviour import RobotBehaviour
 from motion.path_follower import FollowerParams, follow_path
+from motion.safety import SafetyParams, obstacles_near
 from motion.stuck import StuckDetector, StuckParams
 
 
 class DrivePath(RobotBehaviour):
     """Drive along EXPLORE_PATH.
 
-    Blackboard: reads EXPLORE_PATH; writes EXPLORE_FAILURE ("bumped", "stuck" or "").
-    RUNNING while driving; SUCCESS within the goal tolerance; FAILURE on a bump or when no
-    progress is made for the stuck window (backend clock). Stops the base when it ends or
-    is pre-empted.
+    Blackboard: reads EXPLORE_PATH and MAP_OCCUPANCY (when present); writes
+    EXPLORE_FAILURE ("bumped", "stuck", "blocked" or ""). Every command is checked against
+    the mapped obstacles near the robot (motion.safety); when no carrot gives a clear arc the
+    drive fails as "blocked" before touching anything. RUNNING while driving; SUCCESS within
+    the goal tolerance; FAILURE on a bump, when blocked, or when no progress is made for the
+    stuck window (backend clock). Stops the base when it ends or is pre-empted.
     """
 
     def __init__(
@@ -26,12 +29,15 @@ class DrivePath(RobotBehaviour):
         name: str = "Drive",
         params: FollowerParams | None = None,
         stuck: StuckParams | None = None,
+        safety: SafetyParams | None = None,
     ) -> None:
         super().__init__(name)
         self.params = params or FollowerParams()
+        self.safety = safety or SafetyParams()
         self.stuck = StuckDetector(stuck)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.EXPLORE_PATH, access=Access.READ)
+        self.bb.register_key(key=keys.MAP_OCCUPANCY, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_FAILURE, access=Access.WRITE)
         self._path = np.zeros((0, 2))
         self._progress_m = 0.0
@@ -50,12 +56,21 @@ class DrivePath(RobotBehaviour):
             self.feedback_message = "bumped into something"
             return Status.FAILURE
         pose = robot.pose.pose_map()
-        out = follow_path(pose, self._path, self._progress_m, self.params)
+        obstacles = None
+        if self.bb.exists(keys.MAP_OCCUPANCY):
+            reach_m = self.params.lookahead_m + self.safety.clearance_m
+            obstacles = obstacles_near(self.bb.get(keys.MAP_OCCUPANCY), pose.x_m, pose.y_m, reach_m)
+        out = follow_path(pose, self._path, self._progress_m, self.params, obstacles, self.safety)
         self._progress_m = out.progress_m
         if out.arrived:
             robot.base.stop()
             self.feedback_message = "arrived"
             return Status.SUCCESS
+        if out.blocked:
+            robot.base.stop()
+            self.bb.set(keys.EXPLORE_FAILURE, "blocked")
+            self.feedback_message = f"no clear way ahead with {out.remaining_m:.1f} m to go"
+            return Status.FAILURE
         self.stuck.update(robot.clock.now_s(), pose)
         if self.stuck.is_stuck():
             robot.base.stop()

@@ -9,6 +9,8 @@ from py_trees.common import Access, Status
 
 from behaviours import keys
 from behaviours.robot_behaviour import RobotBehaviour
+from motion.commands import VelocityCommand
+from motion.safety import SafetyParams, arc_is_clear, obstacles_near
 
 
 class NeedsRecovery(RobotBehaviour):
@@ -66,9 +68,44 @@ class TimedMotion(RobotBehaviour):
             self._robot.base.stop()
 
 
-def back_up(distance_m: float = 0.15, speed_mps: float = 0.1) -> TimedMotion:
-    """Reverse `distance_m` at `speed_mps`."""
-    return TimedMotion("Back up", -abs(speed_mps), 0.0, abs(distance_m) / abs(speed_mps))
+class BackUp(TimedMotion):
+    """Reverse `distance_m` at `speed_mps`, unless the mapped obstacles behind leave no room
+    (motion.safety): then SUCCESS without moving, since there is no camera at the back and
+    the spin that follows frees a disc robot anyway. Reads MAP_OCCUPANCY when present."""
+
+    def __init__(
+        self, distance_m: float, speed_mps: float, safety: SafetyParams | None = None
+    ) -> None:
+        super().__init__("Back up", -abs(speed_mps), 0.0, abs(distance_m) / abs(speed_mps))
+        self.distance_m = abs(distance_m)
+        self.safety = safety or SafetyParams()
+        self.bb = self.attach_blackboard_client(name="Back up")
+        self.bb.register_key(key=keys.MAP_OCCUPANCY, access=Access.READ)
+        self._room = True
+
+    def initialise(self) -> None:
+        super().initialise()
+        self._room = True
+        if self.bb.exists(keys.MAP_OCCUPANCY):
+            pose = self.robot.pose.pose_map()
+            reach = self.distance_m + self.safety.clearance_m
+            near = obstacles_near(self.bb.get(keys.MAP_OCCUPANCY), pose.x_m, pose.y_m, reach)
+            command = VelocityCommand(self.linear_mps, 0.0)
+            self._room = arc_is_clear(pose, command, self.distance_m, near, self.safety)
+
+    def update(self) -> Status:
+        if not self._room:
+            self.robot.base.stop()
+            self.feedback_message = "no room behind: not backing up"
+            return Status.SUCCESS
+        return super().update()
+
+
+def back_up(
+    distance_m: float = 0.15, speed_mps: float = 0.1, safety: SafetyParams | None = None
+) -> BackUp:
+    """Reverse `distance_m` at `speed_mps` where the map leaves room behind."""
+    return BackUp(distance_m, speed_mps, safety)
 
 
 def spin(angle_rad: float = math.pi / 2, rate_radps: float = 0.8) -> TimedMotion:

@@ -49,7 +49,7 @@ class FrontierParams:
     potential_scale: float = 3.0
     gain_scale: float = 1.0
     min_unknown_area_m2: float = 1.0
-    min_gain_m2: float = 0.5
+    min_gain_m2: float = 1.0
 
     def __post_init__(self) -> None:
         names = ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda")

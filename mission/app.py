@@ -33,7 +33,7 @@ class SimMission:
     model: Path | None = None
     params: TreeParams = TreeParams()
     dt_s: float = 0.1
-    max_sim_time_s: float = 1800.0
+    max_sim_time_s: float = 3600.0
     coverage_every_s: float = 5.0
     runtime: str = "onnx"
 

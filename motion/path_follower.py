@@ -15,6 +15,7 @@ import numpy as np
 from mapping.geometry import Pose2D
 from motion.commands import STOP, VelocityCommand
 from motion.errors import MotionError
+from motion.safety import SafetyParams, arc_is_clear
 
 
 @dataclass(frozen=True)
@@ -40,13 +41,15 @@ class FollowerParams:
 
 @dataclass(frozen=True)
 class FollowerOutput:
-    """One control step: the command, whether the goal is reached, the path left [m], and the
-    arc length [m] along the path that the robot has reached (feed it back next step)."""
+    """One control step: the command, whether the goal is reached, the path left [m], the
+    arc length [m] along the path that the robot has reached (feed it back next step), and
+    whether every way ahead would come too near a mapped obstacle (the command is then STOP)."""
 
     command: VelocityCommand
     arrived: bool
     remaining_m: float
     progress_m: float
+    blocked: bool = False
 
 
 def _check_path(path_xy: np.ndarray) -> np.ndarray:
@@ -74,13 +77,22 @@ def _project(
 
 
 def follow_path(
-    pose: Pose2D, path_xy: np.ndarray, progress_m: float, params: FollowerParams
+    pose: Pose2D,
+    path_xy: np.ndarray,
+    progress_m: float,
+    params: FollowerParams,
+    obstacles_xy: np.ndarray | None = None,
+    safety: SafetyParams | None = None,
 ) -> FollowerOutput:
     """One pure-pursuit step.
 
     pose: the robot in the map frame. path_xy: (N, 2) waypoints [m], map frame, the last one
     the goal. progress_m: arc length reached so far (0 at the start; feed back the returned
     value, so progress never runs backwards on a path that passes near itself).
+    obstacles_xy: (K, 2) mapped obstacle centres [m] near the robot, or None to skip the
+    check. With them, a command whose arc to the carrot would pass too near one
+    (motion.safety) is retried with the carrot at half and a quarter of the lookahead —
+    a nearer carrot cuts less of a corner — and the step is `blocked` when none is clear.
     """
     path = _check_path(path_xy)
     here = np.array([pose.x_m, pose.y_m])
@@ -95,24 +107,34 @@ def follow_path(
     lo = min(max(progress_m, 0.0), total)
     progress, offset = _project(path, cumulative, here, lo, lo + 2.0 * params.lookahead_m)
     remaining = offset + total - progress
-    carrot_arc = min(progress + params.lookahead_m, total)
-    carrot = np.array([np.interp(carrot_arc, cumulative, path[:, k]) for k in (0, 1)])
+    for lookahead in (params.lookahead_m, params.lookahead_m / 2.0, params.lookahead_m / 4.0):
+        carrot_arc = min(progress + lookahead, total)
+        carrot = np.array([np.interp(carrot_arc, cumulative, path[:, k]) for k in (0, 1)])
+        command = _pursue(pose, carrot, remaining, params)
+        reach = float(np.linalg.norm(carrot - here))
+        if obstacles_xy is None or arc_is_clear(pose, command, reach, obstacles_xy, safety):
+            return FollowerOutput(command, False, remaining, progress)
+    return FollowerOutput(STOP, False, remaining, progress, blocked=True)
 
-    dx, dy = carrot - here
+
+def _pursue(
+    pose: Pose2D, carrot: np.ndarray, remaining_m: float, params: FollowerParams
+) -> VelocityCommand:
+    """The pure-pursuit command towards `carrot` [m, map frame]: on the spot when it lies
+    more than rotate_in_place_rad off the heading, else along the arc through it."""
+    dx, dy = carrot[0] - pose.x_m, carrot[1] - pose.y_m
     c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
     x_r, y_r = c * dx + s * dy, -s * dx + c * dy  # carrot in the robot frame
     heading_error = math.atan2(y_r, x_r)
     if abs(heading_error) > params.rotate_in_place_rad:
-        omega = math.copysign(params.max_angular_radps, heading_error)
-        return FollowerOutput(VelocityCommand(0.0, omega), False, remaining, progress)
-
+        return VelocityCommand(0.0, math.copysign(params.max_angular_radps, heading_error))
     dist2 = x_r * x_r + y_r * y_r
     curvature = 2.0 * y_r / dist2 if dist2 > 1e-12 else 0.0
     v = params.max_linear_mps
     if abs(curvature) > 1e-9:  # keep ω within its limit by slowing down on tight turns
         v = min(v, params.max_angular_radps / abs(curvature))
-    if remaining < params.slowdown_distance_m:
-        v = min(v, params.max_linear_mps * remaining / params.slowdown_distance_m)
+    if remaining_m < params.slowdown_distance_m:
+        v = min(v, params.max_linear_mps * remaining_m / params.slowdown_distance_m)
     v = max(v, params.min_linear_mps)
     omega = float(np.clip(v * curvature, -params.max_angular_radps, params.max_angular_radps))
-    return FollowerOutput(VelocityCommand(v, omega), False, remaining, progress)
+    return VelocityCommand(v, omega)

@@ -14,8 +14,8 @@ class RotationParams:
     """Tuning of the in-place rotation controller."""
 
     max_angular_radps: float = 1.0
-    min_angular_radps: float = 0.15
-    gain_per_s: float = 2.0
+    min_angular_radps: float = 0.2
+    gain_per_s: float = 4.0
     """Proportional gain: ω = gain · yaw error, clipped to [min, max] in magnitude [1/s]."""
     tolerance_rad: float = math.radians(1.5)
 

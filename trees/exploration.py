@@ -32,6 +32,7 @@ from mapping.exploration import ExplorationParams
 from mapping.occupancy import OccupancyParams
 from motion.path_follower import FollowerParams
 from motion.rotation import RotationParams
+from motion.safety import SafetyParams
 from motion.stuck import StuckParams
 
 
@@ -65,6 +66,7 @@ class TreeParams:
     exploration: ExplorationParams = MISSION_EXPLORATION
     follower: FollowerParams = field(default_factory=FollowerParams)
     stuck: StuckParams = field(default_factory=StuckParams)
+    safety: SafetyParams = field(default_factory=SafetyParams)
     rotation: RotationParams = field(default_factory=RotationParams)
     recovery: RecoveryParams = field(default_factory=RecoveryParams)
     resolution_m: float = 0.05
@@ -98,7 +100,7 @@ def create_recovery(params: TreeParams) -> py_trees.behaviour.Behaviour:
         memory=True,
         children=[
             NeedsRecovery(),
-            back_up(r.back_up_m),
+            back_up(r.back_up_m, safety=params.safety),
             spin(r.spin_rad),
             wait(r.wait_s),
             ClearFailure(),
@@ -120,7 +122,7 @@ def create_explore_one_place(params: TreeParams) -> py_trees.behaviour.Behaviour
         "Drive or blacklist",
         memory=False,
         children=[
-            DrivePath(params=params.follower, stuck=params.stuck),
+            DrivePath(params=params.follower, stuck=params.stuck, safety=params.safety),
             SuccessIsFailure("Drive failed", BlacklistGoal(name="Blacklist undrivable")),
         ],
     )
@@ -144,7 +146,12 @@ def create_finish(params: TreeParams) -> py_trees.behaviour.Behaviour:
         memory=True,
         children=[
             PlanPath(name="Plan to start", params=params.exploration, to_start=True),
-            DrivePath(name="Drive to start", params=params.follower, stuck=params.stuck),
+            DrivePath(
+                name="Drive to start",
+                params=params.follower,
+                stuck=params.stuck,
+                safety=params.safety,
+            ),
         ],
     )
     return Sequence(

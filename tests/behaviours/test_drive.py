@@ -68,3 +68,28 @@ def test_pre_emption_stops_the_base() -> None:
     assert robot.command[0] > 0.0
     leaf.stop(Status.INVALID)
     assert robot.command == (0.0, 0.0) and leaf.status == Status.INVALID
+
+
+def _map_with_wall_at(x_m: float) -> None:
+    from mapping.geometry import GridGeometry
+    from mapping.occupancy import OccupancyGrid
+
+    geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
+    log_odds = np.zeros((80, 120), np.float32)
+    col = int((x_m + 2.0) / 0.05)
+    log_odds[:, col] = 3.0
+    bb = py_trees.blackboard.Client(name="map")
+    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(geo, log_odds))
+
+
+def test_a_mapped_obstacle_across_the_path_blocks_before_the_bumper_does() -> None:
+    robot = FakeRobot(wall_x_m=1.05)  # the real wall, just behind the mapped one
+    _map_with_wall_at(1.0)
+    leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]])
+    statuses = _run(leaf, robot, 200)
+    assert statuses[-1] == Status.FAILURE
+    assert leaf.bb.get(keys.EXPLORE_FAILURE) == "blocked"
+    assert not robot.bumped and robot.command == (0.0, 0.0)
+    assert 0.6 < robot.pose.x_m < 1.0 - 0.18
+    assert "no clear way ahead" in leaf.feedback_message

@@ -31,6 +31,30 @@ def test_back_up_reverses_the_asked_distance() -> None:
     assert robot.pose.x_m == pytest.approx(-0.2, abs=0.011)
 
 
+def test_back_up_stays_put_when_the_map_leaves_no_room_behind() -> None:
+    import numpy as np
+
+    from mapping.geometry import GridGeometry, Pose2D
+    from mapping.occupancy import OccupancyGrid
+
+    log_odds = np.zeros((80, 80), np.float32)
+    log_odds[:, 36] = 3.0  # a wall at x = −0.175 m, behind a robot at the origin facing +x
+    bb = py_trees.blackboard.Client(name="map")
+    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(GridGeometry(0.05, -2.0, -2.0, 80, 80), log_odds))
+    robot = FakeRobot(Pose2D(0.0, 0.0, 0.0))
+    leaf = back_up(0.2, 0.1)
+    leaf.setup(robot=robot.ports())
+    assert _tick_until_done(leaf, robot) == 1
+    assert leaf.status == Status.SUCCESS and robot.pose == Pose2D(0.0, 0.0, 0.0)
+    assert leaf.feedback_message == "no room behind: not backing up"
+    robot.pose = Pose2D(0.0, 0.0, math.pi)  # facing the wall: room behind now
+    leaf = back_up(0.2, 0.1)
+    leaf.setup(robot=robot.ports())
+    _tick_until_done(leaf, robot)
+    assert robot.pose.x_m == pytest.approx(0.2, abs=0.02)
+
+
 def test_spin_turns_and_wait_waits_on_simulated_time() -> None:
     robot = FakeRobot()
     leaf = spin(math.pi / 2, 0.8)

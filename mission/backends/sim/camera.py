@@ -129,7 +129,6 @@ class RgbdCamera:
         self._data = mujoco.MjData(model)
         mujoco.mj_forward(model, self._data)
         self.exact_below_m = exact_below_m
-        self._groups = model.geom_group.copy()
         self._cull_static(max(exact_below_m, mount.z_m))
         self._thread = threading.get_ident()
         # One render pass gives both colour and depth buffers, so this drives MuJoCo's
@@ -205,7 +204,7 @@ class RgbdCamera:
 
     def render(self, stamp_s: float = 0.0) -> RgbdFrame:
         """One RGB-D frame at the current pose, stamped `stamp_s` [s]."""
-        self._draw(self._groups)
+        self._draw()
         self._mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
         # GL rows run bottom-up.
         rgb = np.ascontiguousarray(self._rgb[::-1])
@@ -217,13 +216,15 @@ class RgbdCamera:
         cam_xy = self._data.cam_xpos[self._cam_id, :2]
         dist = np.hypot(*(self._centre_xy - cam_xy).T) - self._reach_m
         hidden = self._high | (self._static & (dist > self._cull_range_m))
-        self._draw(np.where(hidden, _HIDDEN_GROUP, self._groups))
+        self._draw(hidden)
         self._mujoco.mjr_readPixels(None, self._zbuf, self._rect, self._con)
         return DepthFrame(
             self._depth(), self.intrinsics, self.mount, float(stamp_s), self.exact_below_m
         )
 
-    def _draw(self, groups: np.ndarray) -> None:
+    def _draw(self, hidden: np.ndarray | None = None) -> None:
+        """Render the scene, leaving out the geoms where `hidden` (ngeom,) bool is True; the
+        model's geom groups are put back at once, since other cameras share the model."""
         if self._closed:
             raise RenderError("the camera was closed")
         if threading.get_ident() != self._thread:
@@ -231,17 +232,22 @@ class RgbdCamera:
         mujoco = self._mujoco
         self._gl.make_current()
         self._apply_optics()
-        self._model.geom_group[:] = groups
         mujoco.mj_camlight(self._model, self._data)
-        mujoco.mjv_updateScene(
-            self._model,
-            self._data,
-            self._option,
-            self._perturb,
-            self._cam,
-            mujoco.mjtCatBit.mjCAT_ALL,
-            self._scene,
-        )
+        groups = self._model.geom_group.copy()
+        if hidden is not None:
+            self._model.geom_group[hidden] = _HIDDEN_GROUP
+        try:
+            mujoco.mjv_updateScene(
+                self._model,
+                self._data,
+                self._option,
+                self._perturb,
+                self._cam,
+                mujoco.mjtCatBit.mjCAT_ALL,
+                self._scene,
+            )
+        finally:
+            self._model.geom_group[:] = groups
         mujoco.mjr_render(self._rect, self._scene, self._con)
 
     def _depth(self) -> np.ndarray:

@@ -208,23 +208,28 @@ def test_depth_frames_equal_the_full_render_below_their_exact_height() -> None:
     model = load_model(build_scene(world))
     rng = np.random.default_rng(5)
     free = np.argwhere(world.reachable_free)
-    with RgbdCamera(model) as full, RgbdCamera(model, exact_below_m=0.55) as culled:
-        laser = VirtualLaser(full.intrinsics, full.mount)
-        for r, c in free[rng.choice(len(free), 12, replace=False)]:
-            x, y = world.geometry.cell_to_world(int(r), int(c))
-            pose = Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
-            full.set_pose(pose)
-            culled.set_pose(pose)
-            reference = full.render().depth_m
-            depth = culled.render_depth().depth_m
-            z = laser.points_base(reference)[:, 2].reshape(reference.shape)
-            low = (reference > 0) & (z <= 0.55)
-            np.testing.assert_array_equal(depth[low], reference[low])
-            # What changed was above 0.55 m, or out of range, in both renders.
-            changed = depth != reference
-            z_now = laser.points_base(depth)[:, 2].reshape(depth.shape)
-            assert np.all((z[changed] > 0.55) | (reference[changed] == 0))
-            assert np.all((z_now[changed] > 0.55) | (depth[changed] == 0))
-            # The views camera on the same model draws everything again afterwards.
-            np.testing.assert_array_equal(full.render().depth_m, reference)
+    with RgbdCamera(model, exact_below_m=0.55) as culled:
+        culled.set_pose(world.start)
         assert culled.render_depth().exact_below_m == 0.55
+        # A views camera made after a depth frame, on the same model, still draws everything:
+        # compared with one on a model of its own.
+        with RgbdCamera(model) as full, RgbdCamera(load_model(build_scene(world))) as alone:
+            laser = VirtualLaser(full.intrinsics, full.mount)
+            for r, c in free[rng.choice(len(free), 12, replace=False)]:
+                x, y = world.geometry.cell_to_world(int(r), int(c))
+                pose = Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+                for cam in (full, culled, alone):
+                    cam.set_pose(pose)
+                depth = culled.render_depth().depth_m
+                frame = full.render()
+                reference = alone.render()
+                np.testing.assert_array_equal(frame.depth_m, reference.depth_m)
+                np.testing.assert_array_equal(frame.rgb, reference.rgb)
+                z = laser.points_base(reference.depth_m)[:, 2].reshape(depth.shape)
+                low = (reference.depth_m > 0) & (z <= 0.55)
+                np.testing.assert_array_equal(depth[low], reference.depth_m[low])
+                # What changed was above 0.55 m, or out of range, in both renders.
+                changed = depth != reference.depth_m
+                z_now = laser.points_base(depth)[:, 2].reshape(depth.shape)
+                assert np.all((z[changed] > 0.55) | (reference.depth_m[changed] == 0))
+                assert np.all((z_now[changed] > 0.55) | (depth[changed] == 0))

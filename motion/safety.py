@@ -1,0 +1,88 @@
+"""Collision checking of velocity commands against the mapped obstacles (Nav2's regulated pure
+pursuit does the same): follow a command's arc a short way ahead and ask whether the robot's
+centre stays clear of every occupied cell.
+
+The planner keeps paths out of the inflated zone, but a follower cuts corners and an
+obstacle may be mapped only once the robot is already near it; this catches both before the
+bumper does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mapping.geometry import Pose2D
+from mapping.occupancy import OccupancyGrid
+from motion.commands import VelocityCommand
+from motion.errors import MotionError
+
+
+@dataclass(frozen=True)
+class SafetyParams:
+    """clearance_m [m]: least distance from the robot's centre to the centre of an occupied
+    cell: the robot's radius 0.18 m, plus a cell's worth of map error, plus what sticks out
+    under the laser band (an office chair's star base reaches 5 cm past its seat).
+    step_m [m]: spacing of the poses checked along an arc."""
+
+    clearance_m: float = 0.25
+    step_m: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("clearance_m", "step_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise MotionError(f"safety parameter {name}={value} must be > 0")
+
+
+def obstacles_near(grid: OccupancyGrid, x_m: float, y_m: float, radius_m: float) -> np.ndarray:
+    """(K, 2) float64 centres [m, map frame] of the grid's occupied cells within a square of
+    half-side `radius_m` around (x, y)."""
+    g = grid.geometry
+    r0, c0 = (int(v) for v in g.world_to_cell(x_m - radius_m, y_m - radius_m))
+    r1, c1 = (int(v) for v in g.world_to_cell(x_m + radius_m, y_m + radius_m))
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
+    if r0 >= r1 or c0 >= c1:
+        return np.zeros((0, 2))
+    rows, cols = np.nonzero(grid.occupied_mask()[r0:r1, c0:c1])
+    return np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
+
+
+def arc_poses(pose: Pose2D, command: VelocityCommand, length_m: float, step_m: float) -> np.ndarray:
+    """(N, 2) positions [m] every `step_m` along the arc that `command` drives from `pose`
+    for `length_m` of travel (both directions of v; a turn on the spot gives the start)."""
+    v, w = command.linear_mps, command.angular_radps
+    if v == 0.0 or length_m <= 0.0:
+        return np.array([[pose.x_m, pose.y_m]])
+    s = np.linspace(0.0, length_m, max(2, int(math.ceil(length_m / step_m)) + 1))
+    s = s * math.copysign(1.0, v)
+    k = w / v  # curvature [1/m]
+    if abs(k) < 1e-9:
+        dx, dy = s, np.zeros_like(s)
+    else:
+        dx, dy = np.sin(k * s) / k, (1.0 - np.cos(k * s)) / k
+    c, sn = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
+    return np.stack([pose.x_m + c * dx - sn * dy, pose.y_m + sn * dx + c * dy], axis=1)
+
+
+def arc_is_clear(
+    pose: Pose2D,
+    command: VelocityCommand,
+    length_m: float,
+    obstacles_xy: np.ndarray,
+    params: SafetyParams | None = None,
+) -> bool:
+    """Whether driving `command` for `length_m` [m] keeps the centre `clearance_m` from every
+    obstacle centre in `obstacles_xy` (K, 2) [m]. A robot already closer than that may still
+    move away: then every pose ahead must be at least as far as it is now."""
+    p = params or SafetyParams()
+    obstacles = np.asarray(obstacles_xy, dtype=np.float64).reshape(-1, 2)
+    if obstacles.shape[0] == 0 or command.linear_mps == 0.0:
+        return True
+    poses = arc_poses(pose, command, length_m, p.step_m)
+    d = np.sqrt(((poses[:, None, :] - obstacles[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+    floor = min(p.clearance_m, float(d[0]) - 1e-6)
+    return bool(np.all(d[1:] >= floor))

@@ -1,0 +1,81 @@
+"""Collision checking of commands against mapped obstacles, and the follower's use of it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.occupancy import OccupancyGrid
+from motion.commands import VelocityCommand
+from motion.errors import MotionError
+from motion.path_follower import FollowerParams, follow_path
+from motion.safety import SafetyParams, arc_is_clear, arc_poses, obstacles_near
+
+
+def test_arc_poses_follow_straight_lines_and_circles() -> None:
+    straight = arc_poses(Pose2D(1.0, 2.0, math.pi / 2), VelocityCommand(0.3, 0.0), 0.5, 0.1)
+    np.testing.assert_allclose(straight[-1], [1.0, 2.5], atol=1e-12)
+    np.testing.assert_allclose(straight[:, 0], 1.0, atol=1e-12)
+    # A quarter circle of radius 1 (v/ω = 1 m) to the left.
+    arc = arc_poses(Pose2D(0.0, 0.0, 0.0), VelocityCommand(0.5, 0.5), math.pi / 2, 0.01)
+    np.testing.assert_allclose(arc[-1], [1.0, 1.0], atol=1e-9)
+    np.testing.assert_allclose(np.hypot(arc[:, 0], arc[:, 1] - 1.0), 1.0, atol=1e-9)
+    back = arc_poses(Pose2D(0.0, 0.0, 0.0), VelocityCommand(-0.1, 0.0), 0.2, 0.05)
+    np.testing.assert_allclose(back[-1], [-0.2, 0.0], atol=1e-12)
+
+
+def test_an_arc_into_an_obstacle_is_refused_and_one_past_it_is_not() -> None:
+    obstacle = np.array([[1.0, 0.0]])
+    pose = Pose2D(0.0, 0.0, 0.0)
+    assert not arc_is_clear(pose, VelocityCommand(0.3, 0.0), 1.0, obstacle)
+    assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 0.7, obstacle)  # stops 0.3 m short
+    # Passing 0.2 m to the side is under the 0.23 m clearance; 0.3 m is not.
+    assert not arc_is_clear(pose, VelocityCommand(0.3, 0.0), 2.0, np.array([[1.0, 0.2]]))
+    assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 2.0, np.array([[1.0, 0.3]]))
+    assert arc_is_clear(pose, VelocityCommand(0.0, 1.0), 1.0, obstacle)  # turning on the spot
+    assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 1.0, np.zeros((0, 2)))
+
+
+def test_a_robot_too_close_may_move_away_but_not_closer() -> None:
+    pose = Pose2D(0.0, 0.0, 0.0)
+    behind = np.array([[-0.2, 0.0]])  # nearer than the clearance already
+    assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 0.5, behind)
+    assert not arc_is_clear(pose, VelocityCommand(-0.1, 0.0), 0.1, behind)
+
+
+def test_obstacles_near_lists_occupied_cell_centres_in_the_window() -> None:
+    geo = GridGeometry(0.05, 0.0, 0.0, 100, 100)
+    log_odds = np.zeros((100, 100), np.float32)
+    log_odds[40, 60] = 3.0  # centre (3.025, 2.025)
+    log_odds[5, 5] = 3.0  # far away
+    grid = OccupancyGrid(geo, log_odds)
+    near = obstacles_near(grid, 3.0, 2.0, 0.5)
+    np.testing.assert_allclose(near, [[3.025, 2.025]])
+    assert obstacles_near(grid, 30.0, 30.0, 0.5).shape == (0, 2)  # window outside the grid
+
+
+def test_the_follower_shortens_its_carrot_round_a_corner_and_blocks_in_a_dead_end() -> None:
+    # An L-shaped path with an obstacle mapped late just beside its second leg: the full
+    # lookahead's arc swings round to it, a nearer carrot keeps to the first leg.
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    pose = Pose2D(0.75, 0.0, 0.0)
+    params = FollowerParams(lookahead_m=0.45)
+    late = np.array([[1.15, 0.2]])
+    free = follow_path(pose, path, 0.75, params)
+    assert not arc_is_clear(pose, free.command, 0.45, late)
+    guarded = follow_path(pose, path, 0.75, params, late)
+    assert not guarded.blocked
+    assert guarded.command != free.command
+    ahead = arc_poses(pose, guarded.command, 0.225, 0.02)
+    assert np.min(np.hypot(*(ahead - late[0]).T)) >= SafetyParams().clearance_m
+    wall = np.array([[0.9, y] for y in np.linspace(-0.5, 0.5, 21)])
+    blocked = follow_path(Pose2D(0.6, 0.0, 0.0), path, 0.6, params, wall)
+    assert blocked.blocked and blocked.command == VelocityCommand(0.0, 0.0)
+
+
+def test_safety_parameters_are_checked() -> None:
+    with pytest.raises(MotionError, match="clearance_m=-1"):
+        SafetyParams(clearance_m=-1.0)
