@@ -41,15 +41,17 @@ class IntegrateDepth(RobotBehaviour):
     """Capture a frame, turn its depth into a virtual scan, update the occupancy grid.
 
     Blackboard: reads ROBOT_POSE and MAP_OCCUPANCY (creating a growing grid when absent);
-    writes SENSOR_FRAME, SENSOR_SCAN, MAP_OCCUPANCY. A beam with no return clears up to
-    range_max only where the camera sees the floor within `floor_near_m` in its direction
-    and nothing too close hides the floor (VirtualLaser.floor_seen, .near_blocked): an
-    Xtion also reads 0 closer than 0.8 m, and clearing then would erase what the robot
-    stands next to. `band_m` = (min_height, max_height) of the points that make the scan
-    [m]: the paper slices at 0.28 m, which misses chair seats and table edges the robot then
-    drives into, so the mission's default band spans the robot's height. `occupancy` is the
-    inverse sensor model of a new grid. SUCCESS, or FAILURE when the camera's depth frames
-    are not exact up to the band's top (DepthFrame.exact_below_m).
+    writes SENSOR_FRAME, SENSOR_SCAN, SENSOR_CLEAR (the per-beam clearing range used) and
+    MAP_OCCUPANCY, so the grid can be rebuilt from scans, poses and clearing ranges alone. A
+    beam with no return clears up to range_max only where the camera sees the floor within
+    `floor_near_m` in its direction and nothing too close hides the floor
+    (VirtualLaser.floor_seen, .near_blocked): an Xtion also reads 0 closer than 0.8 m, and
+    clearing then would erase what the robot stands next to. `band_m` = (min_height,
+    max_height) of the points that make the scan [m]: the paper slices at 0.28 m, which
+    misses chair seats and table edges the robot then drives into, so the mission's default
+    band spans the robot's height. `occupancy` is the inverse sensor model of a new grid.
+    SUCCESS, or FAILURE when the camera's depth frames are not exact up to the band's top
+    (DepthFrame.exact_below_m).
     """
 
     def __init__(
@@ -67,7 +69,7 @@ class IntegrateDepth(RobotBehaviour):
         self.band_m = band_m
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.ROBOT_POSE, access=Access.READ)
-        for key in (keys.SENSOR_FRAME, keys.SENSOR_SCAN, keys.MAP_OCCUPANCY):
+        for key in (keys.SENSOR_FRAME, keys.SENSOR_SCAN, keys.SENSOR_CLEAR, keys.MAP_OCCUPANCY):
             self.bb.register_key(key=key, access=Access.WRITE)
         self._laser: VirtualLaser | None = None
 
@@ -102,6 +104,7 @@ class IntegrateDepth(RobotBehaviour):
         used = grid.update(scan, self.bb.get(keys.ROBOT_POSE), no_return_clear_m=clear_m)
         self.bb.set(keys.SENSOR_FRAME, frame)
         self.bb.set(keys.SENSOR_SCAN, scan)
+        self.bb.set(keys.SENSOR_CLEAR, clear_m)
         self.bb.set(keys.MAP_OCCUPANCY, grid)
         self.feedback_message = f"{used} beams integrated"
         return Status.SUCCESS
