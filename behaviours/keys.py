@@ -9,6 +9,7 @@ ROBOT_BUMPED = "/robot/bumped"  # bool, the bumper as last read
 
 # Sensing
 SENSOR_CLEAR = "/sensors/clear"  # np.ndarray (N,) [m], per beam of SENSOR_SCAN: no-return clearing
+SENSOR_CLEAR_FROM = "/sensors/clear_from"  # np.ndarray (N,) [m], per beam: clearing starts here
 SENSOR_FRAME = "/sensors/frame"  # perception.sensors.DepthFrame, the latest sensing frame
 SENSOR_SCAN = "/sensors/scan"  # perception.sensors.LaserScan, virtual scan of that frame
 

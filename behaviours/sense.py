@@ -41,7 +41,8 @@ class IntegrateDepth(RobotBehaviour):
     """Capture a frame, turn its depth into a virtual scan, update the occupancy grid.
 
     Blackboard: reads ROBOT_POSE and MAP_OCCUPANCY (creating a growing grid when absent);
-    writes SENSOR_FRAME, SENSOR_SCAN, SENSOR_CLEAR (the per-beam clearing range used) and
+    writes SENSOR_FRAME, SENSOR_SCAN, SENSOR_CLEAR and SENSOR_CLEAR_FROM (per beam, how far
+    a no-return beam cleared and from where any beam cleared) and
     MAP_OCCUPANCY, so the grid can be rebuilt from scans, poses and clearing ranges alone. A
     beam with no return clears up to range_max only where the camera sees the floor within
     `floor_near_m` in its direction and nothing too close hides the floor
@@ -59,7 +60,7 @@ class IntegrateDepth(RobotBehaviour):
         name: str = "Depth to map",
         resolution_m: float = 0.05,
         floor_near_m: float = 1.6,
-        band_m: tuple[float, float] = (0.08, 0.55),
+        band_m: tuple[float, float] = (0.03, 0.55),
         occupancy: OccupancyParams | None = None,
     ) -> None:
         super().__init__(name)
@@ -69,7 +70,13 @@ class IntegrateDepth(RobotBehaviour):
         self.band_m = band_m
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.ROBOT_POSE, access=Access.READ)
-        for key in (keys.SENSOR_FRAME, keys.SENSOR_SCAN, keys.SENSOR_CLEAR, keys.MAP_OCCUPANCY):
+        for key in (
+            keys.SENSOR_FRAME,
+            keys.SENSOR_SCAN,
+            keys.SENSOR_CLEAR,
+            keys.SENSOR_CLEAR_FROM,
+            keys.MAP_OCCUPANCY,
+        ):
             self.bb.register_key(key=key, access=Access.WRITE)
         self._laser: VirtualLaser | None = None
 
@@ -94,17 +101,29 @@ class IntegrateDepth(RobotBehaviour):
             )
             self._laser = VirtualLaser(frame.intrinsics, frame.mount, params)
         scan = self._laser.scan(frame.depth_m, frame.stamp_s)
-        floor = self._laser.floor_seen(frame.depth_m, near_m=self.floor_near_m)
+        # Floor points are those under the band, so no point counts as both.
+        floor_tolerance_m = min(0.05, self.band_m[0] / 2.0)
+        floor = self._laser.floor_seen(frame.depth_m, self.floor_near_m, floor_tolerance_m)
         hidden = self._laser.near_blocked(frame.depth_m)
         clear_m = np.where(floor & ~hidden, scan.range_max, 0.0)
         if self.bb.exists(keys.MAP_OCCUPANCY):
             grid = self.bb.get(keys.MAP_OCCUPANCY)
         else:
             grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
-        used = grid.update(scan, self.bb.get(keys.ROBOT_POSE), no_return_clear_m=clear_m)
+        # Where something nearer than the camera's minimum range hides the floor, what the
+        # beam passed over near the robot was not seen (a chair seat under the far wall's
+        # return): keep what the grid believed there.
+        clear_from_m = np.where(hidden, self._laser.params.range_min_m, 0.0)
+        used = grid.update(
+            scan,
+            self.bb.get(keys.ROBOT_POSE),
+            no_return_clear_m=clear_m,
+            clear_from_m=clear_from_m,
+        )
         self.bb.set(keys.SENSOR_FRAME, frame)
         self.bb.set(keys.SENSOR_SCAN, scan)
         self.bb.set(keys.SENSOR_CLEAR, clear_m)
+        self.bb.set(keys.SENSOR_CLEAR_FROM, clear_from_m)
         self.bb.set(keys.MAP_OCCUPANCY, grid)
         self.feedback_message = f"{used} beams integrated"
         return Status.SUCCESS

@@ -39,7 +39,8 @@ class FrontierParams:
     min_unknown_area_m2 [m²]: unknown regions (8-connected) smaller than this are pockets — the
     inside of furniture, the gap behind a cabinet, a corner no view reaches — not unexplored
     space, so they make no frontier and add no gain (every strategy sees the same frontiers).
-    min_gain_m2 [m²]: the utility strategy drops frontiers whose sweep would reveal less.
+    min_gain_m2 [m²]: the utility strategy drops frontiers whose sweep would reveal less (the
+    floor of a desk's footprint: not worth a trip and a 360° sweep).
     """
 
     min_size_m: float = 0.75
@@ -49,7 +50,7 @@ class FrontierParams:
     potential_scale: float = 3.0
     gain_scale: float = 1.0
     min_unknown_area_m2: float = 1.0
-    min_gain_m2: float = 1.0
+    min_gain_m2: float = 1.5
 
     def __post_init__(self) -> None:
         names = ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda")

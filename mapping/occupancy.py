@@ -172,6 +172,7 @@ class OccupancyGrid:
         *,
         max_range_m: float | None = None,
         no_return_clear_m: float | np.ndarray | None = None,
+        clear_from_m: float | np.ndarray | None = None,
     ) -> int:
         """Integrate one scan taken with the scan frame at `pose` (map frame); returns beams used.
 
@@ -184,6 +185,9 @@ class OccupancyGrid:
         no-return code also means a failed reading, as the SICKs of the CARMEN logs). It may
         be one value or one per beam, shape (N,) (for a depth camera that can tell, beam by
         beam, whether "no return" means "nothing near", see VirtualLaser.floor_seen).
+        `clear_from_m` [m], one value or one per beam: cells nearer the origin than this are
+        not cleared by that beam (a depth camera blind closer than its minimum range cannot
+        vouch for the space there, see VirtualLaser.near_blocked); hits are marked as usual.
         """
         ranges = np.asarray(scan.ranges, dtype=np.float64)
         if ranges.size == 0:
@@ -207,6 +211,17 @@ class OccupancyGrid:
                 raise GridError(f"no_return_clear_m {no_return_clear_m} must be ≥ 0")
             clear_m = np.minimum(clear_m, wanted)
 
+        clear_from = np.zeros(ranges.shape)
+        if clear_from_m is not None:
+            start = np.asarray(clear_from_m, dtype=np.float64)
+            if start.ndim > 1 or (start.ndim == 1 and start.shape != ranges.shape):
+                raise GridError(
+                    f"clear_from_m has {start.size} values for a scan of {ranges.size} beams"
+                )
+            if not (np.all(np.isfinite(start)) and np.all(start >= 0.0)):
+                raise GridError(f"clear_from_m {clear_from_m} must be ≥ 0")
+            clear_from = np.broadcast_to(start, ranges.shape)
+
         with np.errstate(invalid="ignore"):
             usable = ~np.isnan(ranges) & (ranges >= scan.range_min) & (ranges > 0.0)
             hit = usable & (ranges < reach_m) & (ranges < scan.range_max)
@@ -225,10 +240,19 @@ class OccupancyGrid:
                 min(pose.y_m, float(end_y.min())),
                 max(pose.y_m, float(end_y.max())),
             )
-        self._cast(pose, end_x, end_y, hit)
+        self._cast(pose, end_x, end_y, hit, clear_from[usable] / length_m)
         return int(length_m.size)
 
-    def _cast(self, pose: Pose2D, end_x: np.ndarray, end_y: np.ndarray, hit: np.ndarray) -> None:
+    def _cast(
+        self,
+        pose: Pose2D,
+        end_x: np.ndarray,
+        end_y: np.ndarray,
+        hit: np.ndarray,
+        clear_from_frac: np.ndarray,
+    ) -> None:
+        """Clear along each ray from `clear_from_frac` (fraction of its length) to its end
+        and mark the hits."""
         g = self._geometry
         res = g.resolution_m
         # Continuous cell coordinates (col, row) of the ray start and ends.
@@ -243,7 +267,9 @@ class OccupancyGrid:
         t = np.arange(k, dtype=np.float32)[None, :] / steps.astype(np.float32)[:, None]
         cols_f = np.float32(c0) + t * dc.astype(np.float32)[:, None]
         rows_f = np.float32(r0) + t * dr.astype(np.float32)[:, None]
-        take = np.arange(k)[None, :] < n_free[:, None]
+        take = (np.arange(k)[None, :] < n_free[:, None]) & (
+            t >= clear_from_frac.astype(np.float32)[:, None]
+        )
         end_c = np.floor(c0 + dc[hit]).astype(np.int64)
         end_r = np.floor(r0 + dr[hit]).astype(np.int64)
         if not self._grows:

@@ -25,13 +25,18 @@ class SafetyParams:
     """clearance_m [m]: least distance from the robot's centre to the centre of an occupied
     cell: the robot's radius 0.18 m, plus a cell's worth of map error, plus what sticks out
     under the laser band (an office chair's star base reaches 5 cm past its seat).
-    step_m [m]: spacing of the poses checked along an arc."""
+    step_m [m]: spacing of the poses checked along an arc. A robot nearer than clearance_m
+    (it arrived before the obstacle was mapped) may leave on an arc that dips at most
+    leave_tolerance_m [m] closer on the way, never within contact_m [m] (the radius and 1 cm).
+    """
 
     clearance_m: float = 0.25
     step_m: float = 0.02
+    leave_tolerance_m: float = 0.02
+    contact_m: float = 0.19
 
     def __post_init__(self) -> None:
-        for name in ("clearance_m", "step_m"):
+        for name in ("clearance_m", "step_m", "leave_tolerance_m", "contact_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise MotionError(f"safety parameter {name}={value} must be > 0")
@@ -77,12 +82,16 @@ def arc_is_clear(
 ) -> bool:
     """Whether driving `command` for `length_m` [m] keeps the centre `clearance_m` from every
     obstacle centre in `obstacles_xy` (K, 2) [m]. A robot already closer than that may still
-    move away: then every pose ahead must be at least as far as it is now."""
+    leave: the arc must end farther away than it starts and never come within
+    `leave_tolerance_m` closer than the start, nor within `contact_m`."""
     p = params or SafetyParams()
     obstacles = np.asarray(obstacles_xy, dtype=np.float64).reshape(-1, 2)
     if obstacles.shape[0] == 0 or command.linear_mps == 0.0:
         return True
     poses = arc_poses(pose, command, length_m, p.step_m)
     d = np.sqrt(((poses[:, None, :] - obstacles[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
-    floor = min(p.clearance_m, float(d[0]) - 1e-6)
-    return bool(np.all(d[1:] >= floor))
+    start, ahead = float(d[0]), d[1:]
+    if start >= p.clearance_m:
+        return bool(np.all(ahead >= p.clearance_m))
+    floor = max(start - p.leave_tolerance_m, p.contact_m)
+    return bool(ahead[-1] > start and np.all(ahead >= floor))

@@ -59,6 +59,11 @@ cell boundary lands in the cell in front of it) plus pure pursuit's corner cutti
 cost keeps paths in the middle of corridors and doors."""
 
 
+LASER_BAND_M = (0.03, 0.55)
+"""Heights [m] of the points that make the virtual scan: from just above the floor (an office
+chair's star base is 3–6 cm high and stops the robot) to the robot's height."""
+
+
 @dataclass(frozen=True)
 class TreeParams:
     """Every parameter of the mission tree's leaves."""
@@ -71,7 +76,7 @@ class TreeParams:
     recovery: RecoveryParams = field(default_factory=RecoveryParams)
     resolution_m: float = 0.05
     floor_near_m: float = 1.6
-    laser_band_m: tuple[float, float] = (0.08, 0.55)
+    laser_band_m: tuple[float, float] = LASER_BAND_M
     occupancy: OccupancyParams = MISSION_OCCUPANCY
     settle_s: float = 0.2
     stitch_mode: str = "orb"

@@ -221,3 +221,26 @@ def test_no_return_clearing_per_beam() -> None:
     assert grid.unknown_mask()[north[0], north[1]]  # that beam cleared nothing
     with pytest.raises(GridError, match="3 values for a scan of 2 beams"):
         grid.update(scan, Pose2D(0.0, 0.0, 0.0), no_return_clear_m=np.zeros(3))
+
+
+def test_clearing_starts_where_asked_and_keeps_what_was_believed_nearer() -> None:
+    g = OccupancyGrid.fixed(GridGeometry(RES, 0.0, 0.0, 60, 3))
+    pose = Pose2D(0.025, 0.075, 0.0)
+    # First an obstacle at x = 0.5 (col 10) is seen; then, blind near the robot, a beam
+    # returns from x = 2.0 past it, clearing only from 0.8 m on.
+    g.update(LaserScan(0.0, 0.0, 0.1, 0.0, 3.5, np.array([0.5], np.float32)), pose)
+    g.update(LaserScan(0.0, 0.0, 0.1, 0.0, 3.5, np.array([0.5], np.float32)), pose)
+    far = LaserScan(0.0, 0.0, 0.1, 0.0, 3.5, np.array([2.0], np.float32))
+    before = g.log_odds[1].copy()
+    for _ in range(30):
+        g.update(far, pose, clear_from_m=0.8)
+    after = g.log_odds[1].copy()
+    assert g.occupied_mask()[1, 10]  # the obstacle survives 30 blind scans
+    np.testing.assert_array_equal(after[:16], before[:16])  # nothing nearer 0.8 m changed
+    assert np.all(g.free_mask()[1, 17:40]) and g.occupied_mask()[1, 40]
+    g.update(far, pose)  # a scan that can vouch for the near space clears it
+    assert after[10] > g.log_odds[1, 10]
+    with pytest.raises(GridError, match="clear_from_m"):
+        g.update(far, pose, clear_from_m=np.array([0.1, 0.2]))
+    with pytest.raises(GridError, match="must be ≥ 0"):
+        g.update(far, pose, clear_from_m=-1.0)

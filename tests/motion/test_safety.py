@@ -39,11 +39,17 @@ def test_an_arc_into_an_obstacle_is_refused_and_one_past_it_is_not() -> None:
     assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 1.0, np.zeros((0, 2)))
 
 
-def test_a_robot_too_close_may_move_away_but_not_closer() -> None:
+def test_a_robot_too_close_may_leave_but_not_creep_along_or_closer() -> None:
     pose = Pose2D(0.0, 0.0, 0.0)
     behind = np.array([[-0.2, 0.0]])  # nearer than the clearance already
     assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 0.5, behind)
     assert not arc_is_clear(pose, VelocityCommand(-0.1, 0.0), 0.1, behind)
+    # Beside a wall 0.21 m to the left: straight along it does not leave; veering off does,
+    # though its first steps dip a little closer (within the 2 cm tolerance).
+    wall = np.array([[x, 0.21] for x in np.arange(-1.0, 1.0, 0.05)])
+    assert not arc_is_clear(pose, VelocityCommand(0.3, 0.0), 0.3, wall)
+    assert arc_is_clear(Pose2D(0.0, 0.0, -0.6), VelocityCommand(0.3, 0.0), 0.3, wall)
+    assert not arc_is_clear(Pose2D(0.0, 0.0, 0.6), VelocityCommand(0.3, 0.0), 0.3, wall)
 
 
 def test_obstacles_near_lists_occupied_cell_centres_in_the_window() -> None:
