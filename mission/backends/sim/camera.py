@@ -4,10 +4,11 @@ Images are 320×240 by default (640×480 available) with a 58° horizontal field
 square pixels; depth is metric along the optical axis, 0 outside 0.8–3.5 m, with optional
 range-dependent noise. A renderer belongs to the thread that created it (EGL's rule).
 
-Depth-only frames for sensing (`render_depth`) may leave out the static geoms that cannot
-change any depth they report: those wholly above the camera and the height that must stay
-exact (a sight line from the camera to a lower point stays below both), and those wholly
-beyond the depth range. Software GL pays per geom, so this halves a sensing frame's cost.
+Software GL pays per geom, so each frame leaves out the static geoms that cannot change it:
+every frame those wholly outside the horizontal field of view (a level camera's image column
+depends only on the bearing), and depth-only frames for sensing (`render_depth`) also those
+wholly above the camera and the height that must stay exact (a sight line from the camera to
+a lower point stays below both) and those wholly beyond the depth range.
 """
 
 from __future__ import annotations
@@ -85,7 +86,8 @@ class RgbdCamera:
     `model`: a `mujoco.MjModel` from `load_model`; the robot is placed with `set_pose`.
     `depth_noise` needs `rng`. exact_below_m [m]: `render_depth` may leave out what cannot
     change a depth below this height (module docstring); inf leaves out only what is beyond
-    the depth range. Close it (or use `with`) to free the GL context.
+    the depth range. `cull=False` draws every geom (the reference the culling is tested
+    against). Close it (or use `with`) to free the GL context.
     """
 
     def __init__(
@@ -100,6 +102,7 @@ class RgbdCamera:
         depth_noise: DepthNoise | None = None,
         rng: np.random.Generator | None = None,
         exact_below_m: float = math.inf,
+        cull: bool = True,
     ) -> None:
         self._mujoco: ModuleType = import_mujoco()
         mujoco = self._mujoco
@@ -129,6 +132,8 @@ class RgbdCamera:
         self._data = mujoco.MjData(model)
         mujoco.mj_forward(model, self._data)
         self.exact_below_m = exact_below_m
+        self._cull = cull
+        self._half_hfov_rad = math.radians(hfov_deg) / 2.0
         self._cull_static(max(exact_below_m, mount.z_m))
         self._thread = threading.get_ident()
         # One render pass gives both colour and depth buffers, so this drives MuJoCo's
@@ -202,9 +207,28 @@ class RgbdCamera:
         self._mujoco.mj_kinematics(self._model, self._data)
         self._mujoco.mj_camlight(self._model, self._data)
 
+    def _out_of_view(self) -> np.ndarray:
+        """(ngeom,) bool: static geoms whose bounding circle lies wholly outside the
+        horizontal field of view (only for a level camera; none otherwise)."""
+        if not self._cull or abs(self.mount.pitch_rad) > 1e-9:
+            return np.zeros(self._static.shape, dtype=bool)
+        forward = -self._data.cam_xmat[self._cam_id].reshape(3, 3)[:, 2]
+        offset = self._centre_xy - self._data.cam_xpos[self._cam_id, :2]
+        dist = np.hypot(offset[:, 0], offset[:, 1])
+        bearing = np.arctan2(offset[:, 1], offset[:, 0]) - math.atan2(forward[1], forward[0])
+        off_axis = np.abs(np.angle(np.exp(1j * bearing)))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            spread = np.arcsin(np.clip(self._reach_m / dist, 0.0, 1.0))
+        margin = math.radians(1.0)
+        return (
+            self._static
+            & (dist > self._reach_m)
+            & (off_axis > self._half_hfov_rad + spread + margin)
+        )
+
     def render(self, stamp_s: float = 0.0) -> RgbdFrame:
         """One RGB-D frame at the current pose, stamped `stamp_s` [s]."""
-        self._draw()
+        self._draw(self._out_of_view())
         self._mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
         # GL rows run bottom-up.
         rgb = np.ascontiguousarray(self._rgb[::-1])
@@ -213,10 +237,13 @@ class RgbdCamera:
     def render_depth(self, stamp_s: float = 0.0) -> DepthFrame:
         """A depth-only frame at the current pose, stamped `stamp_s` [s], drawn without the
         geoms that cannot change it (module docstring)."""
-        cam_xy = self._data.cam_xpos[self._cam_id, :2]
-        dist = np.hypot(*(self._centre_xy - cam_xy).T) - self._reach_m
-        hidden = self._high | (self._static & (dist > self._cull_range_m))
-        self._draw(hidden)
+        if self._cull:
+            cam_xy = self._data.cam_xpos[self._cam_id, :2]
+            dist = np.hypot(*(self._centre_xy - cam_xy).T) - self._reach_m
+            far = self._static & (dist > self._cull_range_m)
+            self._draw(self._high | far | self._out_of_view())
+        else:
+            self._draw()
         self._mujoco.mjr_readPixels(None, self._zbuf, self._rect, self._con)
         return DepthFrame(
             self._depth(), self.intrinsics, self.mount, float(stamp_s), self.exact_below_m

@@ -198,9 +198,10 @@ def test_osmesa_takes_over_when_egl_cannot_start() -> None:
     assert done.stdout.strip() == "osmesa"
 
 
-def test_depth_frames_equal_the_full_render_below_their_exact_height() -> None:
-    # The default building: shelves, tables and wall decor above 0.55 m and rooms beyond the
-    # range are left out of depth frames; nothing a point below 0.55 m shows may change.
+def test_culled_frames_equal_the_full_render() -> None:
+    # The default building: geoms out of view are left out of every frame, and shelves,
+    # tables and wall decor above 0.55 m and rooms beyond the range out of depth frames; the
+    # views must not change at all, and a depth frame nowhere below 0.55 m.
     from mission.backends.sim.worldspec import load_world
     from perception.virtual_laser import VirtualLaser
 
@@ -211,9 +212,10 @@ def test_depth_frames_equal_the_full_render_below_their_exact_height() -> None:
     with RgbdCamera(model, exact_below_m=0.55) as culled:
         culled.set_pose(world.start)
         assert culled.render_depth().exact_below_m == 0.55
-        # A views camera made after a depth frame, on the same model, still draws everything:
-        # compared with one on a model of its own.
-        with RgbdCamera(model) as full, RgbdCamera(load_model(build_scene(world))) as alone:
+        # A views camera made after a depth frame, on the same model, leaves out only what is
+        # out of view: compared with one on a model of its own that draws every geom.
+        alone_model = load_model(build_scene(world))
+        with RgbdCamera(model) as full, RgbdCamera(alone_model, cull=False) as alone:
             laser = VirtualLaser(full.intrinsics, full.mount)
             for r, c in free[rng.choice(len(free), 12, replace=False)]:
                 x, y = world.geometry.cell_to_world(int(r), int(c))
