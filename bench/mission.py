@@ -1,13 +1,13 @@
 """The mission against its targets and its peers, on the same worlds and seeds.
 
-    python -m bench.mission [--worlds default,floorplan:...] [--max-sim-time 1800]
+    python -m bench.mission [--worlds default,floorplan:...] [--max-sim-time 3600]
                             [--strategies utility,nearest,explore_lite] [--out DIR]
 
 For every world and strategy it runs `semantic-explorer run`'s mission and prints a Markdown
 table (coverage, semantic accuracy, collisions, termination, wall time, path length, T90,
 T95, path to 90 % and 95 %), the default strategy's path to 95 % over the better peer's, and
-writes a plot of
-coverage against path length per world (coverage_vs_path.png).
+writes the table to OUT/table.md and a plot of coverage against path length per world
+(OUT/coverage_vs_path.png).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--worlds", default=",".join(WORLDS))
     ap.add_argument("--strategies", default="utility,nearest,explore_lite")
-    ap.add_argument("--max-sim-time", type=float, default=1800.0)
+    ap.add_argument("--max-sim-time", type=float, default=3600.0)
     ap.add_argument("--out", default="out/bench_mission")
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -55,12 +55,15 @@ def main(argv: list[str] | None = None) -> None:
                 f"{t95 if t95 is None else round(t95)} | {report['path_to_90_m']} | "
                 f"{report['path_to_95_m']} |"
             )
-    print(
+    header = (
         "| world | strategy | coverage | semantic acc. | collisions | termination | wall s "
-        "| path m | T90 s | T95 s |"
+        "| path m | T90 s | T95 s | path to 90 % m | path to 95 % m |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    print("\n".join(rows))
+    table = header + "\n" + "\n".join(rows)
+    print(table)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(table + "\n")
     print(
         "\ntargets: coverage ≥ 0.95, semantic accuracy ≥ 0.90, no collisions, no_frontiers, "
         "≤ 180 s wall per world; utility path ≤ 0.9 × the better peer's"
