@@ -16,6 +16,7 @@ from behaviours.ports import RobotPorts
 from mission.backends.sim.backend import SimBackend
 from mission.backends.sim.worldspec import load_world
 from mission.outputs import MissionOutputs, write_json_atomic
+from mission.recording import BAG_DIR, Recorders, maybe_record, mission_info
 from mission.report import CoverageTrace, build_report
 from mission.resume import blackboard_values, load_state, save_state
 from mission.runner import run_tree
@@ -56,11 +57,13 @@ def run_sim_mission(
     out_dir: Path,
     progress: TextIO | None = sys.stderr,
     resume: bool = False,
+    record: bool = False,
 ) -> dict[str, Any]:
     """Explore `mission.world` and write every output into `out_dir`; returns the report.
 
     With `resume`, continue the mission whose state the last finished place left in
-    `out_dir` (maps, places, robot, time), as if it had never stopped."""
+    `out_dir` (maps, places, robot, time), as if it had never stopped. With `record`, the
+    mission is also written as a rosbag2 folder `out_dir/bag` (mission.recording)."""
     from perception.classifier.shipped_model import shipped_model_path
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -84,7 +87,9 @@ def run_sim_mission(
         mission.seed,
         mission.params.exploration.strategy,
     )
-    with SimBackend(world) as backend:
+    bag_dir = out_dir / BAG_DIR if record else None
+    info = mission_info(mission.params, mission.world, mission.seed, mission.dt_s)
+    with SimBackend(world) as backend, maybe_record(bag_dir, info) as bag:
 
         def checkpoint(blackboard: dict[str, Any]) -> None:
             save_state(
@@ -110,15 +115,18 @@ def run_sim_mission(
                 writer.register_key(key=key, access=py_trees.common.Access.WRITE)
                 writer.set(key, value)
             log.info("resumed after place %d at t = %.1f s", state.places - 1, state.time_s)
+        recorders = Recorders(outputs, bag)
         tree.setup(
             robot=RobotPorts(backend, backend, backend, backend),
             classifier=classifier,
-            recorder=outputs,
+            recorder=recorders,
         )
         progress_state = {"next_coverage": backend.now_s(), "places": outputs.place_count}
 
         def on_tick(t: py_trees.trees.BehaviourTree) -> None:
             now = backend.now_s()
+            if bag is not None:
+                bag.on_tick(py_trees.blackboard.Blackboard.storage, now)
             if bb.exists(keys.MAP_OCCUPANCY) and now >= progress_state["next_coverage"]:
                 cov = trace.add(now, bb.get(keys.MAP_OCCUPANCY), world, backend.robot.path_length_m)
                 progress_state["next_coverage"] = now + mission.coverage_every_s
@@ -147,7 +155,7 @@ def run_sim_mission(
         if grid is not None:
             trace.add(backend.now_s(), grid, world, backend.robot.path_length_m)
         if outputs.final_blackboard is None:  # time limit or error: save what was seen
-            outputs.mission_finished(snapshot)
+            recorders.mission_finished(snapshot)
         report = build_report(
             grid=grid,
             semantic=snapshot.get(keys.MAP_SEMANTIC),

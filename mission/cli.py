@@ -13,6 +13,8 @@ from mission.commands import (
     dataset_cmd,
     evaluate_cmd,
     map_log_cmd,
+    replay_cmd,
+    ros2_cmd,
     run_cmd,
     segment_cmd,
     sim_cmd,
@@ -36,6 +38,8 @@ _COMMANDS = (
     evaluate_cmd,
     tree_cmd,
     run_cmd,
+    replay_cmd,
+    ros2_cmd,
 )
 _KNOWN_ERRORS = (MissionError, MappingError, PerceptionError, OSError)
 

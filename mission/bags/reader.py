@@ -30,6 +30,8 @@ UNDECODABLE = "undecodable"
 INVALID = "invalid"
 TF_GAP = "tf_gap"
 TRUNCATED = "truncated"
+NO_POSE = "no_pose"
+INCOMPLETE_PLACE = "incomplete_place"
 PROBLEM_KINDS = (
     MISSING_TOPIC,
     UNKNOWN_ENCODING,
@@ -38,9 +40,13 @@ PROBLEM_KINDS = (
     INVALID,
     TF_GAP,
     TRUNCATED,
+    NO_POSE,
+    INCOMPLETE_PLACE,
 )
 """What can go wrong. Counts are skipped messages, except: missing_topic counts topics,
-tf_gap counts gaps (their messages are kept), truncated counts bags that ended early."""
+tf_gap counts gaps (their messages are kept), truncated counts bags that ended early,
+incomplete_place counts places. no_pose and incomplete_place are found by the replay (a
+scan with no pose near its stamp, a place whose views are not all in the bag)."""
 
 _DESCRIPTIONS = {
     MISSING_TOPIC: "topic not in the bag",
@@ -50,6 +56,8 @@ _DESCRIPTIONS = {
     INVALID: "messages with invalid content skipped",
     TF_GAP: "gaps in the transform stream (messages kept)",
     TRUNCATED: "bag ended early",
+    NO_POSE: "messages without a pose near their stamp skipped",
+    INCOMPLETE_PLACE: "places skipped",
 }
 
 
@@ -70,7 +78,9 @@ class BagProblems:
     @property
     def skipped(self) -> int:
         """Messages skipped in all."""
-        return sum(self.counts[k] for k in (UNKNOWN_ENCODING, OUT_OF_ORDER, UNDECODABLE, INVALID))
+        return sum(
+            self.counts[k] for k in (UNKNOWN_ENCODING, OUT_OF_ORDER, UNDECODABLE, INVALID, NO_POSE)
+        )
 
     def lines(self) -> list[str]:
         """One line per distinct problem: 'topic: N × what (detail)', in a stable order."""

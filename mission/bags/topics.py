@@ -19,10 +19,22 @@ class BagTopics:
     scan: str = "/scan"
     map: str = "/map"
     semantic_map: str = "/semantic_map"
+    place: str = "/semantic_explorer/place"
+    """std_msgs/String JSON, one per place (see mission.recording)."""
+    mission: str = "/semantic_explorer/mission"
+    """std_msgs/String JSON, once at the start: the mission's mapping parameters."""
+    scan_geometry: str = "/semantic_explorer/scan_geometry"
+    """std_msgs/String JSON: the scan's angles and limits in float64, on change."""
+    scan_clearing: str = "/semantic_explorer/scan_clearing"
+    """std_msgs/String JSON per scan whose beams clear only from some range on."""
 
     def all(self) -> tuple[str, ...]:
-        """Every topic name, in field order."""
-        return tuple(str(t) for t in astuple(self))
+        """The eight standard ROS streams (tf … semantic_map), in field order."""
+        return tuple(str(t) for t in astuple(self))[:8]
+
+    def events(self) -> tuple[str, ...]:
+        """Our own JSON event topics (place, mission, scan_geometry, scan_clearing)."""
+        return (self.place, self.mission, self.scan_geometry, self.scan_clearing)
 
 
 @dataclass(frozen=True)

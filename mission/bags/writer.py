@@ -125,8 +125,11 @@ class BagWriter:
         self.close()
 
     # ------------------------------------------------------------------ generic
-    def write_message(self, topic: str, msgtype: str, msg: Any, stamp_s: float) -> None:
-        """Serialise and store one message of `msgtype` on `topic` at `stamp_s` [s]."""
+    def write_message(
+        self, topic: str, msgtype: str, msg: Any, stamp_s: float, log_time_s: float | None = None
+    ) -> None:
+        """Serialise and store one message of `msgtype` on `topic`, logged at `log_time_s` [s]
+        (when it was received; `stamp_s`, its header stamp, unless given)."""
         if self._writer is None:
             raise BagError(f"{self.path}: the bag is not open (use it as a context manager)")
         key = (topic, msgtype)
@@ -134,13 +137,15 @@ class BagWriter:
         if connection is None:
             if any(t == topic for t, _ in self._connections):
                 raise BagError(f"{self.path}: topic {topic} already carries another type")
-            qos = [_LATCHED] if topic == self.topics.map else []
+            latched = (self.topics.map, self.topics.semantic_map, self.topics.mission)
+            qos = [_LATCHED] if topic in latched else []
             connection = self._writer.add_connection(
                 topic, msgtype, typestore=self._ts, offered_qos_profiles=qos
             )
             self._connections[key] = connection
         data = conv.to_cdr(msg, msgtype, self._ts)
-        self._writer.write(connection, conv.stamp_ns(stamp_s), data)
+        logged = stamp_s if log_time_s is None else log_time_s
+        self._writer.write(connection, conv.stamp_ns(logged), data)
         self.counts[topic] += 1
 
     def write_json(self, topic: str, payload: dict[str, Any], stamp_s: float) -> None:
@@ -148,20 +153,22 @@ class BagWriter:
         self.write_message(topic, conv.STRING, conv.json_string_msg(payload, self._ts), stamp_s)
 
     # ------------------------------------------------------------------ mission streams
-    def write_frame(self, frame: RgbdFrame) -> None:
+    def write_frame(self, frame: RgbdFrame, log_time_s: float | None = None) -> None:
         """One RGB-D frame: colour (rgb8), depth (`depth_encoding`) and camera_info, all in
-        the camera's optical frame (depth is registered to colour) at `frame.stamp_s`."""
+        the camera's optical frame (depth is registered to colour), stamped `frame.stamp_s`
+        and logged at `log_time_s` (the stamp unless given)."""
         t, cam = frame.stamp_s, self.frames.camera
         self.write_message(
             self.topics.color,
             conv.IMAGE,
             conv.image_from_rgb(frame.rgb, cam, t, "rgb8", self._ts),
             t,
+            log_time_s,
         )
         depth = conv.image_from_depth(frame.depth_m, cam, t, self.depth_encoding, self._ts)
-        self.write_message(self.topics.depth, conv.IMAGE, depth, t)
+        self.write_message(self.topics.depth, conv.IMAGE, depth, t, log_time_s)
         info = conv.camera_info_from_intrinsics(frame.intrinsics, cam, t, self._ts)
-        self.write_message(self.topics.camera_info, conv.CAMERA_INFO, info, t)
+        self.write_message(self.topics.camera_info, conv.CAMERA_INFO, info, t, log_time_s)
 
     def write_odometry(self, odometry: Odometry) -> None:
         """nav_msgs/Odometry on the odom topic (odom → base frames)."""

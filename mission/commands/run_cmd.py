@@ -51,6 +51,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--max-sim-time", type=float, help="limit [s] of simulated time (default: 1800)"
     )
     run.add_argument("--dt", type=float, help="control period [s] of simulated time (default: 0.1)")
+    run.add_argument(
+        "--record", action="store_true", help="also write the mission as a rosbag2 folder DIR/bag"
+    )
     run.set_defaults(func=_run)
 
 
@@ -80,6 +83,8 @@ def _run(args: argparse.Namespace) -> int:
         if args.config:
             raise UsageError("--resume takes the interrupted run's config; drop --config")
         args.config = str(saved)
+        if args.record:
+            raise UsageError("--record cannot continue a bag; record a new run instead of --resume")
     mission = effective_mission(args)
     if args.print_config:
         sys.stdout.write(config_to_yaml(mission))
@@ -89,7 +94,7 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.resume or args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_config_atomic(out / "config.yaml", mission)
-    report = run_sim_mission(mission, out, resume=bool(args.resume))
+    report = run_sim_mission(mission, out, resume=bool(args.resume), record=args.record)
     summary = {
         k: report[k]
         for k in (

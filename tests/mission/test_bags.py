@@ -107,7 +107,7 @@ def test_bag_is_a_standard_rosbag2_mcap_folder(tmp_path: Path) -> None:
     text = (tmp_path / "bag" / "metadata.yaml").read_text()
     assert "storage_identifier: mcap" in text and "version: 9" in text
     # /map is offered latched (transient local), as map servers do, so a replay latches it.
-    assert text.count("durability: transient_local") == 1
+    assert text.count("durability: transient_local") == 2  # /map and /semantic_map
 
 
 def test_mcap_package_reads_ros2_cdr_messages(tmp_path: Path) -> None:

@@ -1,0 +1,87 @@
+"""`run --record` writes a rosbag2 mission that `replay` turns back into the same grid, cell
+for cell, and the same place labels."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mission.backends.ros2 import conversions as conv
+from mission.bags import BagTopics, bag_topics, read_bag
+from mission.cli import main
+from mission.recording import encode_clearing
+from mission.replay import replay_bag
+from perception.sensors import LaserScan
+
+
+def test_clearing_is_coded_by_rep_117() -> None:
+    scan = LaserScan(-0.5, 0.5, 0.5, 0.1, 4.0, np.array([1.0, np.inf, np.inf], np.float32), 1.0)
+    coded = encode_clearing(scan, np.array([4.0, 4.0, 0.0]))
+    assert coded[0] == np.float32(1.0) and np.isposinf(coded[1]) and np.isnan(coded[2])
+    assert np.isposinf(encode_clearing(scan, None)[1:]).all()
+
+
+def test_a_partial_clearing_cannot_be_coded() -> None:
+    scan = LaserScan(-0.5, 0.5, 1.0, 0.1, 4.0, np.array([np.inf, 2.0], np.float32), 1.0)
+    with pytest.raises(Exception, match="2.5 m is between 0 and range_max"):
+        encode_clearing(scan, np.array([2.5, 0.0]))
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("rec") / "run"
+    assert main(["run", "--world", "office:3", "--max-sim-time", "40", "--out", str(out),
+                 "--record"]) == 0  # fmt: skip
+    return out
+
+
+def test_the_bag_holds_the_mission_streams(recorded: Path) -> None:
+    topics = bag_topics(recorded / "bag")
+    t = BagTopics()
+    for name in (t.tf, t.odom, t.scan, t.color, t.depth, t.camera_info, t.map, t.semantic_map):
+        assert name in topics, name
+    assert topics[t.place] == conv.STRING
+    places = len(list((recorded / "places").iterdir()))
+    messages, problems = read_bag(recorded / "bag", [t.color, t.place])
+    counts = {t.color: 0, t.place: 0}
+    for m in messages:
+        counts[m.topic] += 1
+    assert not problems
+    assert counts == {t.color: 8 * places, t.place: places}  # images only at captures
+
+
+def test_replay_rebuilds_the_grid_cell_for_cell_and_the_labels(
+    recorded: Path, tmp_path: Path
+) -> None:
+    result = replay_bag(recorded / "bag", tmp_path / "replay")
+    assert result.report["problems"] == {} and result.report["skipped_messages"] == 0
+    # The live grid's final values, from the bag's last /map, against the replayed grid.
+    messages, _ = read_bag(recorded / "bag", [BagTopics().map])
+    geometry, values = list(messages)[-1].value
+    assert result.grid is not None and result.grid.geometry == geometry
+    assert np.array_equal(result.grid.to_ros(), values)
+    # Exact log-odds when the last place was recorded (the live run's resume state).
+    with np.load(recorded / "state.npz") as state:
+        live_log_odds = state["log_odds"]
+    assert result.place_log_odds is not None
+    assert np.array_equal(result.place_log_odds, live_log_odds)
+
+    def places(out: Path) -> list[dict[str, object]]:
+        docs = [
+            json.loads((p / "place.json").read_text()) for p in sorted((out / "places").iterdir())
+        ]
+        return [{k: d[k] for k in ("index", "pose", "label")} for d in docs]
+
+    live, replayed = places(recorded), places(tmp_path / "replay")
+    assert len(live) >= 1 and replayed == live
+    assert result.report["labels"] == [p["label"] for p in live]
+    for name in ("map.yaml", "map.pgm", "semantic_map.png", "semantic_map.json", "report.json"):
+        assert (tmp_path / "replay" / name).is_file(), name
+    assert (tmp_path / "replay" / "map.pgm").read_bytes() == (recorded / "map.pgm").read_bytes()
+
+
+def test_record_with_resume_is_refused(recorded: Path) -> None:
+    assert main(["run", "--resume", str(recorded), "--record"]) == 1

@@ -1,0 +1,151 @@
+"""Replay of bad or foreign bags: every problem is one line with a count, the replay goes to
+the end and writes what it mapped; a robot's bag without place events still gives a map and
+the places of its turns in place."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mapping.geometry import Odometry, Pose2D
+from mission.backends.ros2 import conversions as conv
+from mission.bags import BagError, BagTopics, BagWriter
+from mission.bags.reader import MISSING_TOPIC, NO_POSE, OUT_OF_ORDER, TF_GAP, UNKNOWN_ENCODING
+from mission.cli import main
+from mission.errors import UsageError
+from mission.replay import load_topics, replay_bag
+from perception.categories import CATEGORIES
+from perception.sensors import CameraIntrinsics, CameraMount, LaserScan, RgbdFrame
+
+
+class FakeClassifier:
+    """Names every place 'office' and counts its calls."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def classify(self, views: object = None, panorama: object = None) -> object:
+        self.calls += 1
+        p = np.full(8, 0.01)
+        p[CATEGORIES.index("office")] = 0.93
+
+        class Result:
+            probabilities = p
+            label = "office"
+
+        return Result()
+
+
+def _room_scan(pose: Pose2D, stamp_s: float) -> LaserScan:
+    """A 360° scan inside the 4 m × 4 m room [0, 4]²."""
+    angles = -math.pi + np.arange(360) * (2 * math.pi / 360)
+    ranges = []
+    for a in angles + pose.yaw_rad:
+        c, s = math.cos(a), math.sin(a)
+        tx = ((4.0 - pose.x_m) / c) if c > 1e-9 else ((0.0 - pose.x_m) / c if c < -1e-9 else 1e9)
+        ty = ((4.0 - pose.y_m) / s) if s > 1e-9 else ((0.0 - pose.y_m) / s if s < -1e-9 else 1e9)
+        ranges.append(min(tx, ty))
+    return LaserScan(
+        -math.pi, math.pi, 2 * math.pi / 360, 0.1, 8.0, np.array(ranges, np.float32), stamp_s
+    )
+
+
+def _pose(k: int) -> Pose2D:
+    return Pose2D(1.0 + 0.02 * k, 2.0, 0.0)
+
+
+def _write_tf(bag: BagWriter, pose: Pose2D, t: float) -> None:
+    bag.write_transforms([conv.Transform2D("odom", "base_link", pose, t)])
+
+
+def test_a_bag_with_every_problem_is_read_to_the_end(tmp_path: Path) -> None:
+    with BagWriter(tmp_path / "bad") as bag:
+        for k in range(20):
+            t = 0.1 * (k + 1)
+            if 10 <= k < 13:  # then 2 s later: a TF gap
+                continue
+            _write_tf(bag, _pose(k), t + (2.0 if k >= 13 else 0.0))
+            bag.write_scan(_room_scan(_pose(k), t + (2.0 if k >= 13 else 0.0)))
+        old = conv.laser_scan_msg(_room_scan(_pose(0), 0.05))  # stamped before, logged after
+        bag.write_message(BagTopics().scan, conv.LASER_SCAN, old, 0.05, log_time_s=4.5)
+        img = conv.image_from_rgb(np.zeros((4, 4, 3), np.uint8), "cam", 5.0)
+        img.encoding = "yuv422"
+        bag.write_message(BagTopics().color, conv.IMAGE, img, 5.0)
+    result = replay_bag(tmp_path / "bad", tmp_path / "out", classifier=FakeClassifier())
+    report = result.report
+    assert report["problems"][OUT_OF_ORDER] == 1
+    assert report["problems"][UNKNOWN_ENCODING] == 1
+    assert report["problems"][TF_GAP] == 1
+    assert report["problems"][MISSING_TOPIC] >= 3  # odom, depth, camera_info, the events
+    assert report["scans_integrated"] == 17 and report["places"] == 0
+    lines = report["problem_lines"]
+    assert any("/scan: 1 × messages older" in line for line in lines)
+    assert any(
+        "1 × messages with an unknown encoding" in line and "yuv422" in line for line in lines
+    )
+    assert len(lines) == len(set(lines))
+    assert result.grid is not None and result.grid.occupied_mask().sum() > 50
+    assert (tmp_path / "out" / "map.yaml").is_file() and (
+        tmp_path / "out" / "report.json"
+    ).is_file()
+
+
+def test_scans_without_a_pose_are_skipped_and_counted(tmp_path: Path) -> None:
+    with BagWriter(tmp_path / "nopose") as bag:
+        for k in range(5):
+            bag.write_scan(_room_scan(_pose(k), 0.1 * (k + 1)))  # before any pose
+        for k in range(5, 10):
+            t = 0.1 * (k + 1)
+            _write_tf(bag, _pose(k), t)
+            bag.write_scan(_room_scan(_pose(k), t))
+    report = replay_bag(tmp_path / "nopose", tmp_path / "out", classifier=FakeClassifier()).report
+    assert report["problems"][NO_POSE] == 5 and report["scans_integrated"] == 5
+    assert report["skipped_messages"] == 5
+
+
+def _frame(yaw: float, t: float) -> RgbdFrame:
+    rng = np.random.default_rng(int(yaw * 1000) % 2**31)
+    intr = CameraIntrinsics.from_fov(320, 240, 58.0)
+    rgb = rng.integers(0, 256, (240, 320, 3), dtype=np.uint8)
+    return RgbdFrame(rgb, np.full((240, 320), 2.0, np.float32), intr, CameraMount(), t)
+
+
+def test_a_robot_bag_without_place_events_gives_its_turn_in_place(tmp_path: Path) -> None:
+    """Odometry only (no TF), colour images at 5°-steps of a full turn, no place events."""
+    with BagWriter(tmp_path / "robot") as bag:
+        t = 0.0
+        for k in range(80):  # 0..395°: a full turn and a bit
+            t += 0.1
+            yaw = math.remainder(math.radians(5.0 * k), 2 * math.pi)
+            pose = Pose2D(2.0, 2.0, yaw)
+            bag.write_odometry(Odometry(pose, 0.0, 0.5, t))
+            bag.write_scan(_room_scan(pose, t))
+            if k % 3 == 0 or k % 9 == 0:
+                bag.write_frame(_frame(yaw, t))
+        bag.write_odometry(Odometry(Pose2D(2.0, 2.0, 0.0), 0.0, 0.0, t + 0.1))
+    classifier = FakeClassifier()
+    report = replay_bag(tmp_path / "robot", tmp_path / "out", classifier=classifier).report
+    assert report["places_from"] == "turns"
+    assert report["places"] == 1 and classifier.calls == 1 and report["labels"] == ["office"]
+    assert report["scans_integrated"] == 80
+    assert (tmp_path / "out" / "places" / "000" / "view_7.png").is_file()
+
+
+def test_topics_file_renames_and_bad_keys_are_one_line(tmp_path: Path) -> None:
+    good = tmp_path / "topics.yaml"
+    good.write_text("scan: /base_scan\nframes: {base: base_footprint}\n")
+    topics, frames = load_topics(good)
+    assert topics.scan == "/base_scan" and frames.base == "base_footprint"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("laser: /scan\n")
+    with pytest.raises(UsageError, match="unknown key 'laser'"):
+        load_topics(bad)
+
+
+def test_a_folder_that_is_not_a_bag_is_an_error(tmp_path: Path) -> None:
+    with pytest.raises(BagError):
+        replay_bag(tmp_path, tmp_path / "out", classifier=FakeClassifier())
+    assert main(["replay", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 1
