@@ -314,11 +314,13 @@ def score_frontiers(
 
 @dataclass(frozen=True)
 class BlacklistEntry:
-    """A failed goal [m, map frame] and the time [s, backend clock] it stops being excluded."""
+    """A failed goal [m, map frame], the time [s, backend clock] it stops being excluded, and
+    how many times a goal there has failed."""
 
     x_m: float
     y_m: float
     expires_s: float
+    attempts: int = 1
 
 
 @dataclass(frozen=True)
@@ -326,29 +328,38 @@ class Blacklist:
     """Failed goals: a goal within radius_m of an unexpired entry is excluded.
 
     expiry_s [s]: how long a failure counts (explore_lite blacklists for good, which stops
-    exploration early when a goal was only briefly blocked).
+    exploration early when a goal was only briefly blocked). max_attempts: after this many
+    failures near one place its goals are given up for good; before that, when every other
+    frontier is excluded too, select_goal tries the best of them again (the map has changed
+    since). Entries are kept after they expire, to count the attempts.
     """
 
     radius_m: float = 0.5
     expiry_s: float = 120.0
     entries: tuple[BlacklistEntry, ...] = ()
+    max_attempts: int = 3
 
     def add(self, goal_xy_m: tuple[float, float], now_s: float) -> Blacklist:
-        """A new blacklist with this goal excluded until now_s + expiry_s (expired dropped)."""
-        entry = BlacklistEntry(goal_xy_m[0], goal_xy_m[1], now_s + self.expiry_s)
-        return replace(self, entries=(*self.prune(now_s).entries, entry))
-
-    def prune(self, now_s: float) -> Blacklist:
-        """The blacklist without its expired entries."""
-        return replace(self, entries=tuple(e for e in self.entries if e.expires_s > now_s))
+        """A new blacklist with this goal excluded until now_s + expiry_s, its attempts one
+        more than those of the entries it replaces (those within radius_m)."""
+        near = [e for e in self.entries if self._near(e, goal_xy_m)]
+        attempts = 1 + max((e.attempts for e in near), default=0)
+        entry = BlacklistEntry(goal_xy_m[0], goal_xy_m[1], now_s + self.expiry_s, attempts)
+        kept = tuple(e for e in self.entries if e not in near)
+        return replace(self, entries=(*kept, entry))
 
     def contains(self, goal_xy_m: tuple[float, float], now_s: float) -> bool:
         """Whether the goal lies within radius_m of an entry still in force at now_s."""
+        return any(e.expires_s > now_s and self._near(e, goal_xy_m) for e in self.entries)
+
+    def given_up(self, goal_xy_m: tuple[float, float]) -> bool:
+        """Whether goals here have failed max_attempts times."""
         return any(
-            e.expires_s > now_s
-            and math.hypot(goal_xy_m[0] - e.x_m, goal_xy_m[1] - e.y_m) <= self.radius_m
-            for e in self.entries
+            e.attempts >= self.max_attempts and self._near(e, goal_xy_m) for e in self.entries
         )
+
+    def _near(self, e: BlacklistEntry, goal_xy_m: tuple[float, float]) -> bool:
+        return math.hypot(goal_xy_m[0] - e.x_m, goal_xy_m[1] - e.y_m) <= self.radius_m
 
 
 @dataclass(frozen=True)
@@ -371,10 +382,14 @@ def select_goal(
     hysteresis: Hysteresis | None = None,
 ) -> ScoredFrontier:
     """The frontier to pursue: the best non-blacklisted one, or the current one when the best
-    is not clearly better. Raises NoFrontierError when none is left."""
+    is not clearly better. When every frontier is blacklisted, the best one not yet given up
+    (Blacklist.max_attempts) is tried again. Raises NoFrontierError when none is left."""
     h = hysteresis or Hysteresis()
     allowed = [s for s in scored if not blacklist.contains(s.frontier.goal_xy_m, now_s)]
     if not allowed:
+        retry = [s for s in scored if not blacklist.given_up(s.frontier.goal_xy_m)]
+        if retry:
+            return max(retry, key=lambda s: s.score)
         raise NoFrontierError(
             f"no frontier left to explore ({len(scored)} scored, all blacklisted)"
             if scored

@@ -79,7 +79,8 @@ def run_sim_mission(
     (out_dir / "tree.dot").write_text(render_text(root, "dot"))
     tree = py_trees.trees.BehaviourTree(root)
     bb = py_trees.blackboard.Client(name="mission")
-    for key in (keys.MAP_OCCUPANCY, keys.MAP_SEMANTIC, keys.PLACE_COUNT):
+    watched = (keys.MAP_OCCUPANCY, keys.MAP_SEMANTIC, keys.PLACE_COUNT, keys.EXPLORE_BLACKLIST)
+    for key in (*watched, keys.EXPLORE_FAILURE):
         bb.register_key(key=key, access=py_trees.common.Access.READ)
     log.info(
         "mission on %s (seed %d), strategy %s",
@@ -122,6 +123,7 @@ def run_sim_mission(
             recorder=recorders,
         )
         progress_state = {"next_coverage": backend.now_s(), "places": outputs.place_count}
+        blacklisted: list[Any] = []
 
         def on_tick(t: py_trees.trees.BehaviourTree) -> None:
             now = backend.now_s()
@@ -137,6 +139,19 @@ def run_sim_mission(
                         f"  {tip.name if tip else '':<18.18}"
                     )
                     progress.flush()
+            if bb.exists(keys.EXPLORE_BLACKLIST):
+                entries = bb.get(keys.EXPLORE_BLACKLIST).entries
+                why = bb.get(keys.EXPLORE_FAILURE) if bb.exists(keys.EXPLORE_FAILURE) else ""
+                for e in set(entries) - set(blacklisted):
+                    log.info(
+                        "t = %.1f s: goal (%.2f, %.2f) blacklisted until %.0f s (%s)",
+                        now,
+                        e.x_m,
+                        e.y_m,
+                        e.expires_s,
+                        why or "no path",
+                    )
+                blacklisted[:] = entries
             if outputs.place_count != progress_state["places"]:
                 progress_state["places"] = outputs.place_count
                 log.info(

@@ -70,8 +70,10 @@ def save_state(
         obs_p=np.array([o.probabilities for o in obs]).reshape(-1, 8),
         path=np.asarray(blackboard.get(keys.ROBOT_PATH) or [], dtype=np.float64).reshape(-1, 2),
         start=np.array([start.x_m, start.y_m, start.yaw_rad]),
-        blacklist=np.array([[e.x_m, e.y_m, e.expires_s] for e in blacklist.entries]).reshape(-1, 3),
-        blacklist_params=np.array([blacklist.radius_m, blacklist.expiry_s]),
+        blacklist=np.array(
+            [[e.x_m, e.y_m, e.expires_s, e.attempts] for e in blacklist.entries]
+        ).reshape(-1, 4),
+        blacklist_params=np.array([blacklist.radius_m, blacklist.expiry_s, blacklist.max_attempts]),
         places=np.array(blackboard.get(keys.PLACE_COUNT, 0)),
         robot=np.array([pose.x_m, pose.y_m, pose.yaw_rad, time_s, path_length_m, collisions]),
         trace=np.array(trace, dtype=np.float64).reshape(3, -1),
@@ -93,8 +95,11 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
                 PlaceObservation(Pose2D(*p), prob)
                 for p, prob in zip(d["obs_pose"].tolist(), d["obs_p"], strict=True)
             )
-            radius, expiry = d["blacklist_params"].tolist()
-            entries = tuple(BlacklistEntry(*e) for e in d["blacklist"].tolist())
+            radius, expiry, max_attempts = d["blacklist_params"].tolist()
+            entries = tuple(
+                BlacklistEntry(x, y, expires, int(attempts))
+                for x, y, expires, attempts in d["blacklist"].tolist()
+            )
             x, y, yaw, time_s, length, collisions = d["robot"].tolist()
             times, coverage, path_m = d["trace"].tolist()
             return MissionState(
@@ -102,7 +107,7 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
                 observations=observations,
                 path=[(float(a), float(b)) for a, b in d["path"].tolist()],
                 start=Pose2D(*d["start"].tolist()),
-                blacklist=Blacklist(radius, expiry, entries),
+                blacklist=Blacklist(radius, expiry, entries, int(max_attempts)),
                 places=int(d["places"]),
                 pose=Pose2D(x, y, yaw),
                 time_s=time_s,

@@ -59,10 +59,10 @@ def test_the_goal_is_the_gap_and_a_path_leads_there() -> None:
     assert np.allclose(path.points_m[-1], (gx, gy), atol=0.05)
 
 
-def test_a_blacklisted_gap_leaves_nothing_and_a_closed_room_has_no_frontier() -> None:
+def test_a_gap_given_up_leaves_nothing_and_a_closed_room_has_no_frontier() -> None:
     grid = _room_grid(open_east=True)
     robot = Pose2D(1.0, 2.0, 0.0)
-    blacklist = Blacklist()
+    blacklist = Blacklist(max_attempts=1)
     for candidate in choose_goal(grid, robot, blacklist, 0.0, ExplorationParams()).candidates:
         blacklist = blacklist.add(candidate.frontier.goal_xy_m, 0.0)
     with pytest.raises(NoFrontierError, match="blacklisted"):

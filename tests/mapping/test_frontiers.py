@@ -163,14 +163,25 @@ def test_blacklist_radius_and_expiry() -> None:
     bl = Blacklist(radius_m=0.5, expiry_s=10.0).add((1.0, 0.0), now_s=0.0)
     assert bl.contains((1.3, 0.0), 5.0) and not bl.contains((1.6, 0.0), 5.0)
     assert not bl.contains((1.0, 0.0), 10.5)
-    assert bl.add((5.0, 0.0), now_s=11.0).entries[0].x_m == 5.0  # expired entry pruned
     cands = [_scored(1.0, 10.0), _scored(3.0, 5.0)]
     assert select_goal(cands, bl, 5.0).frontier.goal_xy_m[0] == 3.0
     assert select_goal(cands, bl, 11.0).frontier.goal_xy_m[0] == 1.0
-    with pytest.raises(NoFrontierError, match="blacklisted"):
-        select_goal([_scored(1.0, 1.0)], bl, 1.0)
     with pytest.raises(NoFrontierError):
         select_goal([], bl, 1.0)
+
+
+def test_blacklisted_goals_are_retried_until_given_up() -> None:
+    bl = Blacklist(radius_m=0.5, expiry_s=100.0, max_attempts=2).add((1.0, 0.0), now_s=0.0)
+    assert bl.entries[0].attempts == 1 and not bl.given_up((1.0, 0.0))
+    # Every frontier excluded: the best one with attempts left is tried again.
+    assert select_goal([_scored(1.0, 1.0)], bl, 1.0).frontier.goal_xy_m[0] == 1.0
+    bl = bl.add((1.2, 0.0), now_s=2.0)  # a second failure there replaces the first entry
+    assert [e.attempts for e in bl.entries] == [2] and bl.given_up((1.0, 0.0))
+    with pytest.raises(NoFrontierError, match="all blacklisted"):
+        select_goal([_scored(1.0, 1.0)], bl, 3.0)
+    # Given up for good, even once the entry has expired; elsewhere still counts from one.
+    assert bl.given_up((1.0, 0.0)) and not bl.contains((1.0, 0.0), 200.0)
+    assert bl.add((5.0, 0.0), now_s=3.0).entries[-1].attempts == 1
 
 
 def test_hysteresis_keeps_goal_unless_clearly_better() -> None:
