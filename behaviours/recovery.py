@@ -69,9 +69,10 @@ class TimedMotion(RobotBehaviour):
 
 
 class BackUp(TimedMotion):
-    """Reverse `distance_m` at `speed_mps`, unless the mapped obstacles behind leave no room
-    (motion.safety): then SUCCESS without moving, since there is no camera at the back and
-    the spin that follows frees a disc robot anyway. Reads MAP_OCCUPANCY when present."""
+    """Reverse `distance_m` at `speed_mps`, unless the mapped obstacles or unseen cells behind
+    leave no room (motion.safety): then SUCCESS without moving, since there is no camera at
+    the back and the spin that follows frees a disc robot anyway. Reads MAP_OCCUPANCY when
+    present."""
 
     def __init__(
         self, distance_m: float, speed_mps: float, safety: SafetyParams | None = None
@@ -89,7 +90,8 @@ class BackUp(TimedMotion):
         if self.bb.exists(keys.MAP_OCCUPANCY):
             pose = self.robot.pose.pose_map()
             reach = self.distance_m + self.safety.clearance_m
-            near = obstacles_near(self.bb.get(keys.MAP_OCCUPANCY), pose.x_m, pose.y_m, reach)
+            grid = self.bb.get(keys.MAP_OCCUPANCY)
+            near = obstacles_near(grid, pose.x_m, pose.y_m, reach, unknown=True)
             command = VelocityCommand(self.linear_mps, 0.0)
             self._room = arc_is_clear(pose, command, self.distance_m, near, self.safety)
 

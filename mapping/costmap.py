@@ -29,6 +29,9 @@ class CostmapParams:
     decays as exp(−(clearance − inflation radius) / wall_cost_decay_m), so at
     wall_cost_decay_m [m] beyond the edge it is scale / e. 0 switches the wall cost off.
     unknown_is_lethal: plan through known free space only (True) or through unknown too.
+    unknown_margin_m [m]: with unknown_is_lethal, cells this close to an unknown cell are
+    lethal too — unseen space may hold furniture, and a depth camera cannot see what is
+    nearer than its minimum range, so the robot keeps off what it has not seen.
     """
 
     robot_radius_m: float = 0.18
@@ -36,9 +39,10 @@ class CostmapParams:
     wall_cost_scale: float = 0.0
     wall_cost_decay_m: float = 0.25
     unknown_is_lethal: bool = True
+    unknown_margin_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("robot_radius_m", "inflation_margin_m", "wall_cost_scale"):
+        for name in ("robot_radius_m", "inflation_margin_m", "wall_cost_scale", "unknown_margin_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"{name} {value} must be finite and ≥ 0")
@@ -104,6 +108,8 @@ def build_costmap(
     lethal = occupied | (clearance <= p.inflation_radius_m + 1e-9)
     if p.unknown_is_lethal:
         lethal |= unknown
+        if p.unknown_margin_m > 0.0 and unknown.any():
+            lethal |= ndimage.distance_transform_edt(~unknown) * res <= p.unknown_margin_m + 1e-9
     cost = np.ones(geometry.shape, dtype=np.float64)
     if p.wall_cost_scale > 0.0:
         beyond = np.maximum(clearance - p.inflation_radius_m, 0.0)

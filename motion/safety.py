@@ -42,9 +42,11 @@ class SafetyParams:
                 raise MotionError(f"safety parameter {name}={value} must be > 0")
 
 
-def obstacles_near(grid: OccupancyGrid, x_m: float, y_m: float, radius_m: float) -> np.ndarray:
-    """(K, 2) float64 centres [m, map frame] of the grid's occupied cells within a square of
-    half-side `radius_m` around (x, y)."""
+def obstacles_near(
+    grid: OccupancyGrid, x_m: float, y_m: float, radius_m: float, unknown: bool = False
+) -> np.ndarray:
+    """(K, 2) float64 centres [m, map frame] of the grid's occupied cells — and its unknown
+    ones with `unknown` — within a square of half-side `radius_m` around (x, y)."""
     g = grid.geometry
     r0, c0 = (int(v) for v in g.world_to_cell(x_m - radius_m, y_m - radius_m))
     r1, c1 = (int(v) for v in g.world_to_cell(x_m + radius_m, y_m + radius_m))
@@ -52,7 +54,10 @@ def obstacles_near(grid: OccupancyGrid, x_m: float, y_m: float, radius_m: float)
     r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
     if r0 >= r1 or c0 >= c1:
         return np.zeros((0, 2))
-    rows, cols = np.nonzero(grid.occupied_mask()[r0:r1, c0:c1])
+    blocking = grid.occupied_mask()[r0:r1, c0:c1]
+    if unknown:
+        blocking = blocking | grid.unknown_mask()[r0:r1, c0:c1]
+    rows, cols = np.nonzero(blocking)
     return np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
 
 

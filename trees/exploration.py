@@ -52,7 +52,9 @@ make a new cell free (p = 0.44); a cell hit once needs eighteen."""
 
 
 MISSION_EXPLORATION = ExplorationParams(
-    costmap=CostmapParams(inflation_margin_m=0.10, wall_cost_scale=2.0, wall_cost_decay_m=0.3)
+    costmap=CostmapParams(
+        inflation_margin_m=0.10, wall_cost_scale=2.0, wall_cost_decay_m=0.3, unknown_margin_m=0.25
+    )
 )
 """0.10 m beyond the robot's radius absorbs a one-cell error in the map (a surface exactly on a
 cell boundary lands in the cell in front of it) plus pure pursuit's corner cutting; the wall

@@ -37,7 +37,7 @@ def test_back_up_stays_put_when_the_map_leaves_no_room_behind() -> None:
     from mapping.geometry import GridGeometry, Pose2D
     from mapping.occupancy import OccupancyGrid
 
-    log_odds = np.zeros((80, 80), np.float32)
+    log_odds = np.full((80, 80), -2.0, np.float32)  # seen free
     log_odds[:, 36] = 3.0  # a wall at x = −0.175 m, behind a robot at the origin facing +x
     bb = py_trees.blackboard.Client(name="map")
     bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
@@ -53,6 +53,11 @@ def test_back_up_stays_put_when_the_map_leaves_no_room_behind() -> None:
     leaf.setup(robot=robot.ports())
     _tick_until_done(leaf, robot)
     assert robot.pose.x_m == pytest.approx(0.2, abs=0.02)
+    log_odds[:, 44:] = 0.0  # now unseen behind: no backing into it either
+    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(GridGeometry(0.05, -2.0, -2.0, 80, 80), log_odds))
+    leaf = back_up(0.2, 0.1)
+    leaf.setup(robot=robot.ports())
+    assert _tick_until_done(leaf, robot) == 1 and robot.pose.x_m == pytest.approx(0.2, abs=0.02)
 
 
 def test_spin_turns_and_wait_waits_on_simulated_time() -> None:

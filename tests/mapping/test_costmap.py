@@ -57,3 +57,17 @@ def test_bad_inputs_name_the_value() -> None:
         CostmapParams(robot_radius_m=-1)
     with pytest.raises(MappingError, match="nan"):
         CostmapParams(wall_cost_decay_m=math.nan)
+
+
+def test_cells_near_unseen_space_are_lethal_with_a_margin() -> None:
+    geo = GridGeometry(0.05, 0.0, 0.0, 40, 20)
+    occupied = np.zeros((20, 40), bool)
+    unknown = np.zeros((20, 40), bool)
+    unknown[:, 30:] = True  # unseen from x = 1.5 m on
+    plain = build_costmap(occupied, unknown, geo)
+    kept_off = build_costmap(occupied, unknown, geo, CostmapParams(unknown_margin_m=0.25))
+    assert np.isfinite(plain.cost[10, 25]) and np.isfinite(plain.cost[10, 29])
+    assert np.isinf(kept_off.cost[10, 25:30]).all()  # within 0.25 m of the unseen cells
+    assert np.isfinite(kept_off.cost[10, 24])  # 0.3 m away
+    with pytest.raises(MappingError, match="unknown_margin_m"):
+        CostmapParams(unknown_margin_m=-0.1)
