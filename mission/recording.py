@@ -2,7 +2,9 @@
 the capture views of every place, and the maps after every place, so that `replay` rebuilds
 the grid cell for cell and re-classifies every place.
 
-Per tick (when the sensing behaviour produced a new scan): /tf (map → odom identity, odom →
+Once, at the first sensing frame: /tf_static (latched; base_link → base_scan identity, base_link
+→ the camera's optical frame from its mount). Per tick (when the sensing behaviour produced a
+new scan): /tf (map → odom identity, odom →
 base_link = the pose; in the simulator the pose is ground truth, so map = odom), /odom
 (velocities by finite differences of the poses), /scan. The scan carries the per-beam
 clearing of the sensing behaviour (REP 117): a beam with no return that cleared free space
@@ -35,7 +37,7 @@ from mission.bags.topics import BagFrames, BagTopics
 from mission.bags.writer import BagWriter
 from mission.errors import MissionError
 from perception.categories import CATEGORIES
-from perception.sensors import LaserScan
+from perception.sensors import CameraMount, LaserScan
 
 IDENTITY = Pose2D(0.0, 0.0, 0.0)
 BAG_DIR = "bag"
@@ -128,6 +130,7 @@ class MissionRecorder:
         self._last_geometry: dict[str, float] | None = None
         self._last_pose: tuple[float, Pose2D] | None = None
         self._started = False
+        self._static_written = False
 
     @property
     def path(self) -> Path:
@@ -153,6 +156,9 @@ class MissionRecorder:
         if not self._started:
             self.writer.write_json(self.topics.mission, self.mission_info, t)
             self._started = True
+        frame = blackboard.get(keys.SENSOR_FRAME)
+        if not self._static_written and frame is not None:
+            self._write_static(frame.mount, t)
         pose: Pose2D | None = blackboard.get(keys.ROBOT_POSE)
         if pose is not None and (self._last_pose is None or t > self._last_pose[0]):
             self._write_pose(pose, t)
@@ -178,6 +184,21 @@ class MissionRecorder:
                     "clear_from_m": start[beams].tolist(),
                 }
                 self.writer.write_json(self.topics.scan_clearing, document, scan.stamp_s)
+
+    def _write_static(self, mount: CameraMount, t: float) -> None:
+        """/tf_static: base → laser (the virtual scan lies in the base frame: identity) and
+        base → camera optical frame (the camera mount)."""
+        f = self.frames
+        self.writer.write_static_transforms(
+            [
+                conv.static_transform_msg(f.base, f.laser, np.zeros(3), np.eye(3), t),
+                conv.static_transform_msg(
+                    f.base, f.camera, mount.translation_m(), mount.rotation_base_from_optical(), t
+                ),
+            ],
+            t,
+        )
+        self._static_written = True
 
     def _write_pose(self, pose: Pose2D, t: float) -> None:
         linear = angular = 0.0

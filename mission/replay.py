@@ -49,7 +49,7 @@ from mission.bags.reader import (
     read_bag,
 )
 from mission.bags.topics import BagFrames, BagTopics
-from mission.errors import UsageError
+from mission.errors import MissionError, UsageError
 from mission.outputs import MissionOutputs, write_json_atomic
 from perception.errors import PerceptionError
 from perception.sensors import CameraIntrinsics, CameraMount, LaserScan, RgbdFrame
@@ -288,16 +288,19 @@ class Replay:
         if m.topic == t.scan_clearing:
             try:
                 doc = m.value
-                self.clear_from[int(doc["stamp_ns"])] = (
-                    [int(i) for i in doc["beams"]],
-                    [float(v) for v in doc["clear_from_m"]],
-                )
+                beams = [int(i) for i in doc["beams"]]
+                values = [float(v) for v in doc["clear_from_m"]]
+                if len(beams) != len(values) or not all(
+                    math.isfinite(v) and v >= 0 for v in values
+                ):
+                    raise ValueError(f"{len(beams)} beams, clear_from_m {values[:4]} must be ≥ 0")
+                self.clear_from[int(doc["stamp_ns"])] = (beams, values)
             except (KeyError, TypeError, ValueError) as err:
                 self.problems.add(INVALID, t.scan_clearing, f"scan_clearing event: {err}")
         elif m.topic == t.mission:
             self._mission_event(m.value)
         elif m.topic == t.scan_geometry:
-            self.scan_geometry = m.value
+            self._scan_geometry_event(m.value)
         elif m.topic == t.tf:
             self.poses.add_transforms(m.value)
         elif m.topic == t.odom:
@@ -314,18 +317,36 @@ class Replay:
             self._image(self.depth, m)
         elif m.topic == t.place:
             after = m.value.get("annotated_after_scan_ns")
+            if after is not None and not (isinstance(after, int) and not isinstance(after, bool)):
+                self.problems.add(
+                    INVALID, t.place, f"annotated_after_scan_ns {after!r} is not an integer"
+                )
+                after = None  # annotate on the grid as it is now
             self.pending_places.append(_PendingPlace(m.value, after))
             self._places_due(self.last_scan_ns)
         self._pose_added()
 
     def _mission_event(self, doc: dict[str, Any]) -> None:
         try:
-            self.resolution_m = float(doc.get("resolution_m", self.resolution_m))
-            if "occupancy" in doc:
-                self.occupancy = OccupancyParams(**doc["occupancy"])
-            self.stitch_mode = str(doc.get("stitch_mode", self.stitch_mode))
+            resolution_m = float(doc.get("resolution_m", self.resolution_m))
+            if not (math.isfinite(resolution_m) and resolution_m > 0.0):
+                raise ValueError(f"resolution_m {resolution_m} must be > 0")
+            occupancy = OccupancyParams(**doc["occupancy"]) if "occupancy" in doc else None
         except (TypeError, ValueError, MappingError) as err:  # keep the defaults
             self.problems.add(INVALID, self.topics.mission, f"mission event: {err}")
+            return
+        self.resolution_m = resolution_m
+        self.occupancy = occupancy or self.occupancy
+        self.stitch_mode = str(doc.get("stitch_mode", self.stitch_mode))
+
+    def _scan_geometry_event(self, doc: dict[str, Any]) -> None:
+        names = ("angle_min", "angle_max", "angle_increment", "range_min", "range_max")
+        try:
+            geometry = {k: float(doc[k]) for k in names}
+        except (KeyError, TypeError, ValueError) as err:
+            self.problems.add(INVALID, self.topics.scan_geometry, f"scan_geometry event: {err}")
+            return
+        self.scan_geometry = geometry
 
     def _exact(self, scan: LaserScan) -> LaserScan:
         g = self.scan_geometry
@@ -388,7 +409,11 @@ class Replay:
             except (IndexError, ValueError):
                 self.problems.add(INVALID, self.topics.scan_clearing, "beam index out of range")
                 clear_from = None
-        self.grid.update(scan, pose, clear_from_m=clear_from)
+        try:
+            self.grid.update(scan, pose, clear_from_m=clear_from)
+        except MappingError as err:
+            self.problems.add(INVALID, self.topics.scan, f"{type(err).__name__}: {err}")
+            return
         self.scans += 1
         self.last_scan_ns = stamp_ns
         if self.path:
@@ -556,13 +581,18 @@ def replay_bag(
     )
     log.info("replay of %s (places from %s)", src, "events" if has_events else "turns in place")
     count = 0
-    for message in messages:
-        replay.feed(message)
-        count += 1
-        if progress is not None and count % 500 == 0:
-            progress.write(f"\r{count} messages  places {replay.outputs.place_count:3d}")
-            progress.flush()
-    replay.finish()
+    try:
+        for message in messages:
+            try:
+                replay.feed(message)
+            except (ValueError, MissionError) as err:  # one bad message never ends the replay
+                problems.add(INVALID, message.topic, f"{type(err).__name__}: {err}")
+            count += 1
+            if progress is not None and count % 500 == 0:
+                progress.write(f"\r{count} messages  places {replay.outputs.place_count:3d}")
+                progress.flush()
+    finally:
+        replay.finish()  # whatever stopped the loop (Ctrl-C, a bug), the maps are written
     if progress is not None:
         progress.write("\n")
     for line in problems.lines():

@@ -27,6 +27,9 @@ class BagTopics:
     """std_msgs/String JSON: the scan's angles and limits in float64, on change."""
     scan_clearing: str = "/semantic_explorer/scan_clearing"
     """std_msgs/String JSON per scan whose beams clear only from some range on."""
+    tf_static: str = "/tf_static"
+    """tf2_msgs/TFMessage, latched, once: base → laser and base → camera optical frame, so
+    Foxglove and RViz place /scan and the images (replay does not need it)."""
 
     def all(self) -> tuple[str, ...]:
         """The eight standard ROS streams (tf … semantic_map), in field order."""

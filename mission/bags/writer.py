@@ -137,7 +137,8 @@ class BagWriter:
         if connection is None:
             if any(t == topic for t, _ in self._connections):
                 raise BagError(f"{self.path}: topic {topic} already carries another type")
-            latched = (self.topics.map, self.topics.semantic_map, self.topics.mission)
+            t = self.topics
+            latched = (t.map, t.semantic_map, t.mission, t.tf_static)
             qos = [_LATCHED] if topic in latched else []
             connection = self._writer.add_connection(
                 topic, msgtype, typestore=self._ts, offered_qos_profiles=qos
@@ -183,6 +184,14 @@ class BagWriter:
         self.write_message(
             self.topics.tf, conv.TF_MESSAGE, conv.tf_message(transforms, self._ts), stamp
         )
+
+    def write_static_transforms(self, transforms: Sequence[Any], stamp_s: float) -> None:
+        """One latched tf2_msgs/TFMessage of 3D geometry_msgs/TransformStamped messages
+        (conv.static_transform_msg) on the tf_static topic."""
+        if not transforms:
+            raise BagError("write_static_transforms needs at least one transform")
+        msg = conv.new_message(conv.TF_MESSAGE, self._ts, transforms=list(transforms))
+        self.write_message(self.topics.tf_static, conv.TF_MESSAGE, msg, stamp_s)
 
     def write_scan(self, scan: LaserScan) -> None:
         """sensor_msgs/LaserScan in the laser frame at `scan.stamp_s`."""

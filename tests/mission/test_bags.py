@@ -244,6 +244,23 @@ def test_bad_bag_is_read_to_the_end_with_counts(tmp_path: Path) -> None:
     assert any("/tf: 1 ×" in ln and "base_link" in ln for ln in lines)
 
 
+def test_static_transforms_are_latched(tmp_path: Path) -> None:
+    rotation = CameraMount(pitch_rad=0.25).rotation_base_from_optical()
+    msg = conv.static_transform_msg("base_link", "cam", np.array([0.1, 0.0, 0.5]), rotation, 0.0)
+    with BagWriter(tmp_path / "bag") as bag:
+        bag.write_static_transforms([msg], 0.0)
+        with pytest.raises(BagError, match="at least one"):
+            bag.write_static_transforms([], 0.0)
+    (m,) = list(read_bag(tmp_path / "bag")[0])
+    assert m.topic == "/tf_static" and m.msgtype == conv.TF_MESSAGE
+    back = m.msg.transforms[0]
+    assert back.child_frame_id == "cam" and back.transform.translation.z == 0.5
+    np.testing.assert_allclose(
+        conv.rotation_from_quaternion(back.transform.rotation), rotation, atol=1e-12
+    )
+    assert "durability: transient_local" in (tmp_path / "bag" / "metadata.yaml").read_text()
+
+
 def test_bag_closed_after_an_error_keeps_what_was_written(tmp_path: Path) -> None:
     with pytest.raises(RuntimeError), BagWriter(tmp_path / "bag") as bag:
         bag.write_scan(_scan(0.25))

@@ -14,7 +14,7 @@ from mission.bags import BagTopics, bag_topics, read_bag
 from mission.cli import main
 from mission.recording import encode_clearing
 from mission.replay import replay_bag
-from perception.sensors import LaserScan
+from perception.sensors import CameraMount, LaserScan
 
 
 def test_clearing_is_coded_by_rep_117() -> None:
@@ -51,6 +51,18 @@ def test_the_bag_holds_the_mission_streams(recorded: Path) -> None:
         counts[m.topic] += 1
     assert not problems
     assert counts == {t.color: 8 * places, t.place: places}  # images only at captures
+    # /tf_static once, latched, so Foxglove/RViz can place the scan and the camera images.
+    assert topics[t.tf_static] == conv.TF_MESSAGE
+    assert "durability: transient_local" in (recorded / "bag" / "metadata.yaml").read_text()
+    statics, problems = read_bag(recorded / "bag", [t.tf_static])
+    (static,) = list(statics)
+    assert not problems
+    pairs = {(tr.header.frame_id, tr.child_frame_id): tr.transform for tr in static.msg.transforms}
+    assert set(pairs) == {("base_link", "base_scan"), ("base_link", "camera_color_optical_frame")}
+    camera = pairs[("base_link", "camera_color_optical_frame")]
+    assert camera.translation.z == pytest.approx(CameraMount().z_m, abs=0.2)  # camera ~0.5 m up
+    optical_z = conv.rotation_from_quaternion(camera.rotation)[:, 2]
+    assert optical_z[0] > 0.9  # the optical axis looks forward along base_link's x
 
 
 def test_replay_rebuilds_the_grid_cell_for_cell_and_the_labels(

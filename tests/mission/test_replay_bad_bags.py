@@ -13,7 +13,15 @@ import pytest
 from mapping.geometry import Odometry, Pose2D
 from mission.backends.ros2 import conversions as conv
 from mission.bags import BagError, BagTopics, BagWriter
-from mission.bags.reader import MISSING_TOPIC, NO_POSE, OUT_OF_ORDER, TF_GAP, UNKNOWN_ENCODING
+from mission.bags.reader import (
+    INCOMPLETE_PLACE,
+    INVALID,
+    MISSING_TOPIC,
+    NO_POSE,
+    OUT_OF_ORDER,
+    TF_GAP,
+    UNKNOWN_ENCODING,
+)
 from mission.cli import main
 from mission.errors import UsageError
 from mission.replay import load_topics, replay_bag
@@ -91,6 +99,35 @@ def test_a_bag_with_every_problem_is_read_to_the_end(tmp_path: Path) -> None:
     assert (tmp_path / "out" / "map.yaml").is_file() and (
         tmp_path / "out" / "report.json"
     ).is_file()
+
+
+def test_bad_event_documents_are_counted_and_the_map_is_kept(tmp_path: Path) -> None:
+    """Our JSON events with wrong contents: a mission event with a negative resolution, a
+    scan_geometry without its angles, a scan_clearing with a negative range, a place event
+    whose annotated_after_scan_ns is a string. Each is one INVALID line; nothing stops."""
+    t = BagTopics()
+    with BagWriter(tmp_path / "events") as bag:
+        bag.write_json(t.mission, {"resolution_m": -0.05}, 0.05)
+        bag.write_json(t.scan_geometry, {"angle_min": 0.0}, 0.05)
+        for k in range(10):
+            stamp = 0.1 * (k + 1)
+            _write_tf(bag, _pose(k), stamp)
+            if k == 4:
+                doc = {"stamp_ns": conv.stamp_ns(stamp), "beams": [0], "clear_from_m": [-1.0]}
+                bag.write_json(t.scan_clearing, doc, stamp)
+            bag.write_scan(_room_scan(_pose(k), stamp))
+        place = {"index": 0, "view_stamps_ns": [], "annotated_after_scan_ns": "soon"}
+        bag.write_json(t.place, place, 1.05)
+    report = replay_bag(tmp_path / "events", tmp_path / "out", classifier=FakeClassifier()).report
+    lines = report["problem_lines"]
+    assert report["problems"][INVALID] == 4, lines
+    assert any("resolution_m -0.05" in line for line in lines)
+    assert any("scan_geometry event" in line for line in lines)
+    assert any("clear_from_m" in line and "≥ 0" in line for line in lines)
+    assert any("annotated_after_scan_ns 'soon'" in line for line in lines)
+    assert report["scans_integrated"] == 10  # the clearing was dropped, not its scan
+    assert report["problems"][INCOMPLETE_PLACE] == 1  # the place event names no pose
+    assert (tmp_path / "out" / "map.pgm").is_file()
 
 
 def test_scans_without_a_pose_are_skipped_and_counted(tmp_path: Path) -> None:

@@ -55,6 +55,9 @@ TRANSFORM_STAMPED = "geometry_msgs/msg/TransformStamped"
 MARKER = "visualization_msgs/msg/Marker"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
 STRING = "std_msgs/msg/String"
+BOOL = "std_msgs/msg/Bool"
+TWIST = "geometry_msgs/msg/Twist"
+TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 HEADER = "std_msgs/msg/Header"
 TIME = "builtin_interfaces/msg/Time"
 
@@ -66,8 +69,10 @@ SEMANTIC_NS = "semantic_map/categories"
 ROOM_LABEL_NS = "semantic_map/room_labels"
 PLACES_NS = "semantic_map/places"
 FRONTIER_NS = "frontiers"
+FRONTIER_CELLS_NS = "frontiers/cells"
 """Marker namespaces: one CUBE_LIST per category (id = category index), one TEXT per room
-(id = room id), one POINTS marker of the classified places, one POINTS marker of frontiers."""
+(id = room id), one POINTS marker of the classified places, one POINTS marker of frontier
+goals, one POINTS marker of every frontier cell."""
 
 _BASE_DTYPES = {
     "bool": np.bool_,
@@ -452,6 +457,130 @@ def transforms_from_tf(msg: Msg) -> list[Transform2D]:
     return [transform_from_msg(t) for t in msg.transforms]
 
 
+def static_transform_msg(
+    parent_frame: str,
+    child_frame: str,
+    translation_m: np.ndarray,
+    rotation: np.ndarray,
+    stamp_s: float,
+    typestore: Typestore | None = None,
+) -> Msg:
+    """A 3D geometry_msgs/TransformStamped (for /tf_static): the child frame's origin
+    `translation_m` (3,) [m] and its axes `rotation` (3, 3) (child vectors → parent) in the
+    parent frame. Raises ConversionError for a non-finite translation or a matrix that is
+    not a rotation."""
+    t = np.asarray(translation_m, dtype=np.float64)
+    if t.shape != (3,) or not np.all(np.isfinite(t)):
+        raise ConversionError(f"translation {t.tolist()} must be 3 finite numbers [m]")
+    x, y, z, w = quaternion_from_rotation(rotation)
+    inner = new_message(
+        "geometry_msgs/msg/Transform",
+        typestore,
+        translation=new_message(
+            "geometry_msgs/msg/Vector3", typestore, x=float(t[0]), y=float(t[1]), z=float(t[2])
+        ),
+        rotation=new_message("geometry_msgs/msg/Quaternion", typestore, x=x, y=y, z=z, w=w),
+    )
+    return new_message(
+        TRANSFORM_STAMPED,
+        typestore,
+        header=header_msg(parent_frame, stamp_s, typestore),
+        child_frame_id=child_frame,
+        transform=inner,
+    )
+
+
+def quaternion_from_rotation(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, z, w) with w ≥ 0 of a (3, 3) rotation matrix; ConversionError if it is not one."""
+    r = np.asarray(rotation, dtype=np.float64)
+    if (
+        r.shape != (3, 3)
+        or not np.all(np.isfinite(r))
+        or not np.allclose(r @ r.T, np.eye(3), atol=1e-9)
+        or np.linalg.det(r) < 0.0
+    ):
+        raise ConversionError(f"matrix {r.tolist()} is not a rotation")
+    # Shepperd's method: take the largest of the four squared components for stability.
+    trace = float(np.trace(r))
+    squares = [1.0 + 2.0 * r[0, 0] - trace, 1.0 + 2.0 * r[1, 1] - trace]
+    squares += [1.0 + 2.0 * r[2, 2] - trace, 1.0 + trace]
+    k = int(np.argmax(squares))
+    big = 0.5 * math.sqrt(squares[k])
+    f = 0.25 / big
+    if k == 0:
+        q = (big, f * (r[0, 1] + r[1, 0]), f * (r[0, 2] + r[2, 0]), f * (r[2, 1] - r[1, 2]))
+    elif k == 1:
+        q = (f * (r[0, 1] + r[1, 0]), big, f * (r[1, 2] + r[2, 1]), f * (r[0, 2] - r[2, 0]))
+    elif k == 2:
+        q = (f * (r[0, 2] + r[2, 0]), f * (r[1, 2] + r[2, 1]), big, f * (r[1, 0] - r[0, 1]))
+    else:
+        q = (f * (r[2, 1] - r[1, 2]), f * (r[0, 2] - r[2, 0]), f * (r[1, 0] - r[0, 1]), big)
+    sign = -1.0 if q[3] < 0.0 else 1.0
+    return (sign * q[0], sign * q[1], sign * q[2], sign * q[3])
+
+
+def rotation_from_quaternion(q: Msg) -> np.ndarray:
+    """(3, 3) rotation matrix of a geometry_msgs/Quaternion (normalised first)."""
+    x, y, z, w = float(q.x), float(q.y), float(q.z), float(q.w)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if not (math.isfinite(norm) and norm > 1e-9):
+        raise ConversionError(f"quaternion ({x}, {y}, {z}, {w}) has no direction")
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+# --------------------------------------------------------------------------- velocity, bool
+def twist_msg(linear_mps: float, angular_radps: float, typestore: Typestore | None = None) -> Msg:
+    """geometry_msgs/Twist of a planar command: linear.x [m/s], angular.z [rad/s]; raises
+    ConversionError when either is not finite."""
+    if not (math.isfinite(linear_mps) and math.isfinite(angular_radps)):
+        raise ConversionError(f"velocity command ({linear_mps}, {angular_radps}) is not finite")
+    return new_message(
+        TWIST,
+        typestore,
+        linear=new_message("geometry_msgs/msg/Vector3", typestore, x=float(linear_mps)),
+        angular=new_message("geometry_msgs/msg/Vector3", typestore, z=float(angular_radps)),
+    )
+
+
+def twist_stamped_msg(
+    linear_mps: float,
+    angular_radps: float,
+    frame_id: str,
+    stamp_s: float,
+    typestore: Typestore | None = None,
+) -> Msg:
+    """geometry_msgs/TwistStamped (Jazzy's Nav2 cmd_vel) of a planar command in `frame_id`."""
+    return new_message(
+        TWIST_STAMPED,
+        typestore,
+        header=header_msg(frame_id, stamp_s, typestore),
+        twist=twist_msg(linear_mps, angular_radps, typestore),
+    )
+
+
+def velocity_from_twist(msg: Msg) -> tuple[float, float]:
+    """(linear.x [m/s], angular.z [rad/s]) of a Twist or a TwistStamped."""
+    twist = msg.twist if hasattr(msg, "twist") else msg
+    return float(twist.linear.x), float(twist.angular.z)
+
+
+def bool_msg(value: bool, typestore: Typestore | None = None) -> Msg:
+    """std_msgs/Bool (a bumper's contact)."""
+    return new_message(BOOL, typestore, data=bool(value))
+
+
+def bool_from_msg(msg: Msg) -> bool:
+    """std_msgs/Bool → bool."""
+    return bool(msg.data)
+
+
 def odometry_msg(
     odometry: Odometry,
     odom_frame: str = ODOM_FRAME,
@@ -610,10 +739,10 @@ def _colour(rgb: tuple[int, int, int], alpha: float, typestore: Typestore | None
 
 
 def _points(xy: np.ndarray, z_m: float, typestore: Typestore | None) -> list[Msg]:
-    return [
-        new_message("geometry_msgs/msg/Point", typestore, x=float(x), y=float(y), z=z_m)
-        for x, y in xy
-    ]
+    # The class itself, not new_message: markers hold tens of thousands of points.
+    point = _ts(typestore).types["geometry_msgs/msg/Point"]
+    z = float(z_m)
+    return [point(x=x, y=y, z=z) for x, y in np.asarray(xy, dtype=np.float64).tolist()]
 
 
 def _marker(
@@ -753,44 +882,67 @@ def room_labels_from_markers(msg: Msg) -> dict[int, str]:
     return {int(m.id): str(m.text) for m in msg.markers if m.ns == ROOM_LABEL_NS}
 
 
+def _xy(points_xy_m: Iterable[tuple[float, float]] | np.ndarray, what: str) -> np.ndarray:
+    xy = np.asarray(list(points_xy_m) if not isinstance(points_xy_m, np.ndarray) else points_xy_m)
+    xy = xy.astype(np.float64).reshape(-1, 2)
+    if not np.all(np.isfinite(xy)):
+        raise ConversionError(f"{what} contain non-finite values: {xy.tolist()[:4]}")
+    return xy
+
+
+def _points_marker(
+    ns: str,
+    xy: np.ndarray,
+    size_m: float,
+    rgb: tuple[int, int, int],
+    frame_id: str,
+    stamp_s: float,
+    ts: Typestore,
+) -> Msg:
+    if xy.shape[0] == 0:
+        return _marker(ns, 0, "POINTS", frame_id, stamp_s, ts, action=ts.types[MARKER].DELETE)
+    return _marker(
+        ns,
+        0,
+        "POINTS",
+        frame_id,
+        stamp_s,
+        ts,
+        scale=new_message("geometry_msgs/msg/Vector3", ts, x=size_m, y=size_m),
+        color=_colour(rgb, 1.0, ts),
+        points=_points(xy, 0.05, ts),
+    )
+
+
 def frontier_markers(
     points_xy_m: Iterable[tuple[float, float]] | np.ndarray,
     stamp_s: float,
     frame_id: str = MAP_FRAME,
     typestore: Typestore | None = None,
+    cells_xy_m: np.ndarray | None = None,
 ) -> Msg:
     """Frontier goals (x, y) [m, map frame] → MarkerArray with one POINTS marker (ns
-    FRONTIER_NS, id 0), 0.15 m magenta points; an empty list gives a DELETE marker."""
+    FRONTIER_NS, id 0), 0.15 m magenta points; with `cells_xy_m` (N, 2) [m] (every frontier
+    cell's centre) a second POINTS marker (ns FRONTIER_CELLS_NS, id 0), 0.05 m cyan points.
+    An empty set of points gives a DELETE marker, so a stale one disappears."""
     ts = _ts(typestore)
-    xy = np.asarray(list(points_xy_m) if not isinstance(points_xy_m, np.ndarray) else points_xy_m)
-    xy = xy.astype(np.float64).reshape(-1, 2)
-    if not np.all(np.isfinite(xy)):
-        raise ConversionError(f"frontier points contain non-finite values: {xy.tolist()}")
-    if xy.shape[0] == 0:
-        marker = _marker(
-            FRONTIER_NS, 0, "POINTS", frame_id, stamp_s, ts, action=ts.types[MARKER].DELETE
+    goals = _xy(points_xy_m, "frontier points")
+    markers = [_points_marker(FRONTIER_NS, goals, 0.15, (255, 0, 255), frame_id, stamp_s, ts)]
+    if cells_xy_m is not None:
+        cells = _xy(cells_xy_m, "frontier cells")
+        markers.append(
+            _points_marker(FRONTIER_CELLS_NS, cells, 0.05, (0, 255, 255), frame_id, stamp_s, ts)
         )
-    else:
-        marker = _marker(
-            FRONTIER_NS,
-            0,
-            "POINTS",
-            frame_id,
-            stamp_s,
-            ts,
-            scale=new_message("geometry_msgs/msg/Vector3", ts, x=0.15, y=0.15),
-            color=_colour((255, 0, 255), 1.0, ts),
-            points=_points(xy, 0.05, ts),
-        )
-    return new_message(MARKER_ARRAY, ts, markers=[marker])
+    return new_message(MARKER_ARRAY, ts, markers=markers)
 
 
-def frontiers_from_markers(msg: Msg) -> np.ndarray:
-    """(N, 2) float64 frontier points [m] of the FRONTIER_NS markers (N may be 0)."""
+def frontiers_from_markers(msg: Msg, ns: str = FRONTIER_NS) -> np.ndarray:
+    """(N, 2) float64 points [m] of the `ns` markers (goals; FRONTIER_CELLS_NS for the
+    cells); N may be 0."""
     pts = [
         (float(p.x), float(p.y))
         for m in msg.markers
-        if m.ns == FRONTIER_NS and m.action == type(m).ADD
+        if m.ns == ns and m.action == type(m).ADD
         for p in m.points
     ]
     return np.array(pts, dtype=np.float64).reshape(-1, 2)

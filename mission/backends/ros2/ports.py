@@ -22,7 +22,9 @@ import yaml
 
 from behaviours import keys
 from behaviours.ports import ObservedPlace
+from mapping.frontiers import frontier_mask
 from mapping.geometry import Odometry, Pose2D
+from mapping.occupancy import OccupancyGrid
 from mission.backends.ros2 import conversions as conv
 from mission.backends.ros2.errors import Ros2Error
 from perception.categories import CATEGORIES
@@ -128,14 +130,14 @@ def subscriptions(params: NodeParams) -> dict[str, str]:
         t.tf: conv.TF_MESSAGE,
     }
     if t.bumper:
-        subs[t.bumper] = "std_msgs/msg/Bool"
+        subs[t.bumper] = conv.BOOL
     return subs
 
 
 def publications(params: NodeParams) -> dict[str, str]:
     """Topic → message type of everything the node publishes."""
     t = params.topics
-    twist = "geometry_msgs/msg/TwistStamped" if params.twist_stamped else "geometry_msgs/msg/Twist"
+    twist = conv.TWIST_STAMPED if params.twist_stamped else conv.TWIST
     return {
         t.cmd_vel: twist,
         t.map: conv.OCCUPANCY_GRID,
@@ -310,22 +312,14 @@ class Ros2Ports:
     # ------------------------------------------------------------------ Base, Clock
     def command_velocity(self, linear_mps: float, angular_radps: float) -> None:
         """Publish cmd_vel (Twist, or TwistStamped in the base frame)."""
-        if not (math.isfinite(linear_mps) and math.isfinite(angular_radps)):
-            raise Ros2Error(f"velocity command ({linear_mps}, {angular_radps}) is not finite")
-        ts = self._ts
-        twist = conv.new_message(
-            "geometry_msgs/msg/Twist",
-            ts,
-            linear=conv.new_message("geometry_msgs/msg/Vector3", ts, x=float(linear_mps)),
-            angular=conv.new_message("geometry_msgs/msg/Vector3", ts, z=float(angular_radps)),
-        )
         topic = self.params.topics.cmd_vel
         if self.params.twist_stamped:
-            header = conv.header_msg(self.params.base_frame, self._now(), ts)
-            msg = conv.new_message("geometry_msgs/msg/TwistStamped", ts, header=header, twist=twist)
-            self._publish(topic, "geometry_msgs/msg/TwistStamped", msg)
+            msg = conv.twist_stamped_msg(
+                linear_mps, angular_radps, self.params.base_frame, self._now(), self._ts
+            )
+            self._publish(topic, conv.TWIST_STAMPED, msg)
         else:
-            self._publish(topic, "geometry_msgs/msg/Twist", twist)
+            self._publish(topic, conv.TWIST, conv.twist_msg(linear_mps, angular_radps, self._ts))
 
     def stop(self) -> None:
         self.command_velocity(0.0, 0.0)
@@ -338,7 +332,7 @@ class Ros2Ports:
         with self._lock:
             if topic not in self._latest:
                 return False
-        return bool(self._decode(topic).data)
+        return conv.bool_from_msg(self._decode(topic))
 
     def now_s(self) -> float:
         return self._now()
@@ -347,7 +341,8 @@ class Ros2Ports:
     def publish_tick(
         self, blackboard: Mapping[str, Any], root: py_trees.behaviour.Behaviour
     ) -> None:
-        """After a tick: /map and frontier markers at map_rate_hz, the tree at tree_rate_hz."""
+        """After a tick: /map and frontier markers (the chosen frontier's centroid and goal,
+        and every frontier cell of the grid) at map_rate_hz, the tree at tree_rate_hz."""
         now = self._now()
         t, p = self.params.topics, self.params
         if now >= self._next_map_s:
@@ -357,7 +352,9 @@ class Ros2Ports:
                 msg = conv.occupancy_grid_msg(grid, now, p.map_frame, self._ts)
                 self._publish(t.map, conv.OCCUPANCY_GRID, msg)
                 points = _frontier_points(blackboard.get(keys.EXPLORE_GOAL))
-                markers = conv.frontier_markers(points, now, p.map_frame, self._ts)
+                markers = conv.frontier_markers(
+                    points, now, p.map_frame, self._ts, cells_xy_m=frontier_cells_xy_m(grid)
+                )
                 self._publish(t.frontiers, conv.MARKER_ARRAY, markers)
         if now >= self._next_tree_s:
             self._next_tree_s = now + 1.0 / p.tree_rate_hz
@@ -395,6 +392,13 @@ def place_payload(place: ObservedPlace) -> dict[str, Any]:
         "label": place.label,
         "distribution": {c: float(v) for c, v in zip(CATEGORIES, place.probabilities, strict=True)},
     }
+
+
+def frontier_cells_xy_m(grid: OccupancyGrid) -> np.ndarray:
+    """(N, 2) float64 [m, map frame]: the centres of the grid's frontier cells (free cells
+    with an unknown 4-neighbour), what the frontier cell markers show."""
+    rows, cols = np.nonzero(frontier_mask(grid.free_mask(), grid.unknown_mask()))
+    return grid.geometry.cell_to_world(rows, cols).reshape(-1, 2).astype(np.float64)
 
 
 def _frontier_points(goal: Any) -> np.ndarray:

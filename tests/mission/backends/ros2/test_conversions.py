@@ -33,6 +33,9 @@ USED_TYPES = (
     conv.STRING,
     conv.HEADER,
     conv.TIME,
+    conv.TWIST,
+    conv.TWIST_STAMPED,
+    conv.BOOL,
 )
 
 
@@ -228,6 +231,71 @@ def test_tf_round_trip(ts: conv.Typestore) -> None:
         assert b.pose.yaw_rad == pytest.approx(a.pose.yaw_rad, abs=1e-12)
 
 
+def test_static_transform_round_trip_of_the_camera_mount(ts: conv.Typestore) -> None:
+    from perception.sensors import CameraMount
+
+    mount = CameraMount(0.1, -0.05, 0.5, 0.3, 0.2)
+    rotation = mount.rotation_base_from_optical()
+    msg = conv.static_transform_msg(
+        "base_link", "camera_color_optical_frame", mount.translation_m(), rotation, 2.0, ts
+    )
+    back = through_cdr(msg, conv.TRANSFORM_STAMPED, ts)
+    assert (back.header.frame_id, back.child_frame_id) == (
+        "base_link",
+        "camera_color_optical_frame",
+    )
+    t = back.transform.translation
+    assert (t.x, t.y, t.z) == (0.1, -0.05, 0.5)
+    np.testing.assert_allclose(
+        conv.rotation_from_quaternion(back.transform.rotation), rotation, atol=1e-12
+    )
+    # A level camera's optical frame is REP 103's: z forward, x right, y down.
+    level = CameraMount().rotation_base_from_optical()
+    x, y, z, w = conv.quaternion_from_rotation(level)
+    assert (x, y, z, w) == pytest.approx((-0.5, 0.5, -0.5, 0.5))
+
+
+@given(st.floats(-3.1, 3.1), st.floats(-1.5, 1.5), st.floats(-3.1, 3.1))
+def test_quaternion_of_any_rotation_gives_it_back(yaw: float, pitch: float, roll: float) -> None:
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    cr, sr = math.cos(roll), math.sin(roll)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    rotation = rz @ ry @ rx
+    x, y, z, w = conv.quaternion_from_rotation(rotation)
+    assert w >= 0.0 and math.isclose(x * x + y * y + z * z + w * w, 1.0, abs_tol=1e-12)
+    q = conv.new_message("geometry_msgs/msg/Quaternion", x=x, y=y, z=z, w=w)
+    np.testing.assert_allclose(conv.rotation_from_quaternion(q), rotation, atol=1e-12)
+
+
+def test_a_reflection_or_a_bad_translation_is_refused() -> None:
+    with pytest.raises(ConversionError, match="not a rotation"):
+        conv.quaternion_from_rotation(np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(ConversionError, match="3 finite numbers"):
+        conv.static_transform_msg("a", "b", np.array([0.0, math.nan, 0.0]), np.eye(3), 0.0)
+
+
+# ----------------------------------------------------------------------------- cmd_vel, bool
+def test_twist_round_trips(ts: conv.Typestore) -> None:
+    back = through_cdr(conv.twist_msg(0.25, -1.5, ts), conv.TWIST, ts)
+    assert conv.velocity_from_twist(back) == (0.25, -1.5)
+    assert (back.linear.y, back.linear.z, back.angular.x, back.angular.y) == (0, 0, 0, 0)
+    stamped = through_cdr(
+        conv.twist_stamped_msg(0.5, 0.75, "base_link", 3.5, ts), conv.TWIST_STAMPED, ts
+    )
+    assert conv.velocity_from_twist(stamped) == (0.5, 0.75)
+    assert stamped.header.frame_id == "base_link"
+    assert conv.seconds_from_time(stamped.header.stamp) == 3.5
+    with pytest.raises(ConversionError, match="inf"):
+        conv.twist_msg(math.inf, 0.0, ts)
+
+
+@pytest.mark.parametrize("value", [False, True])
+def test_bool_round_trip(ts: conv.Typestore, value: bool) -> None:
+    assert conv.bool_from_msg(through_cdr(conv.bool_msg(value, ts), conv.BOOL, ts)) is value
+
+
 @given(
     st.floats(-3.1, 3.1),
     st.floats(-1.2, 1.2),
@@ -353,6 +421,13 @@ def test_frontier_markers_round_trip(ts: conv.Typestore) -> None:
     empty = through_cdr(conv.frontier_markers([], 1.0, typestore=ts), conv.MARKER_ARRAY, ts)
     assert conv.frontiers_from_markers(empty).shape == (0, 2)
     assert empty.markers[0].action == empty.markers[0].DELETE
+    cells = np.array([[0.05, 0.15], [0.25, -0.35], [1.05, 2.0]])
+    both = through_cdr(
+        conv.frontier_markers(pts, 1.0, typestore=ts, cells_xy_m=cells), conv.MARKER_ARRAY, ts
+    )
+    assert [m.ns for m in both.markers] == [conv.FRONTIER_NS, conv.FRONTIER_CELLS_NS]
+    np.testing.assert_array_equal(conv.frontiers_from_markers(both), pts)
+    np.testing.assert_array_equal(conv.frontiers_from_markers(both, conv.FRONTIER_CELLS_NS), cells)
 
 
 # ----------------------------------------------------------------------------- JSON strings

@@ -136,8 +136,8 @@ def test_velocity_commands_are_published(stamped: bool) -> None:
 def test_outputs_are_published_at_their_rates() -> None:
     h = Harness()
     grid = OccupancyGrid.growing(0.1)
-    scan = LaserScan(-1.0, 1.0, 0.5, 0.1, 4.0, np.full(5, 2.0, np.float32), 0.0)
-    grid.update(scan, Pose2D(0.0, 0.0, 0.0))
+    scan = LaserScan(-1.0, 1.0, 0.01, 0.1, 4.0, np.full(201, 2.0, np.float32), 0.0)
+    grid.update(scan, Pose2D(0.0, 0.0, 0.0))  # a wedge: free inside, frontier along its sides
     root = py_trees.behaviours.Success(name="Mission")
     root.tick_once()
     for step in range(11):  # 1 s at 10 Hz: /map at 1 Hz (twice: t=0 and t=1), tree at 2 Hz
@@ -150,6 +150,15 @@ def test_outputs_are_published_at_their_rates() -> None:
     assert tree["status"] == "SUCCESS" and tree["nodes"][0]["name"] == "Mission"
     _, values = conv.occupancy_values_from_msg(next(s[2] for s in h.sent if s[0] == "/map"))
     assert np.array_equal(values, grid.to_ros())
+    # Every frontier cell (free, next to unknown) is a marker point; no goal yet: DELETE.
+    markers = next(s[2] for s in h.sent if s[0].endswith("frontiers"))
+    cells = conv.frontiers_from_markers(markers, conv.FRONTIER_CELLS_NS)
+    rows, cols = np.nonzero(grid.free_mask())
+    free_xy = grid.geometry.cell_to_world(rows, cols)
+    assert 0 < len(cells) < len(free_xy)
+    assert {tuple(c) for c in cells} <= {tuple(c) for c in free_xy}
+    assert markers.markers[0].ns == conv.FRONTIER_NS
+    assert markers.markers[0].action == markers.markers[0].DELETE
 
 
 def test_a_place_publishes_panorama_and_classification() -> None:
