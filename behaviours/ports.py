@@ -12,7 +12,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from mapping.geometry import Odometry, Pose2D
-from perception.sensors import DepthFrame, RgbdFrame
+from mapping.occupancy import OccupancyGrid
+from perception.sensors import DepthFrame, LaserScan, RgbdFrame
 
 
 @runtime_checkable
@@ -67,14 +68,38 @@ class Clock(Protocol):
         ...
 
 
+@runtime_checkable
+class LaserSource(Protocol):
+    """A planar laser on the robot, used instead of the camera's virtual scan."""
+
+    def scan(self) -> LaserScan:
+        """The latest scan, in a frame at the base's origin and heading (REP 117 ranges:
+        +inf no return, NaN invalid)."""
+        ...
+
+
+@runtime_checkable
+class MapSource(Protocol):
+    """A mapper on the robot (slam_toolbox's /map), used instead of the tree's own grid."""
+
+    def occupancy(self) -> OccupancyGrid:
+        """The latest occupancy grid in the map frame."""
+        ...
+
+
 @dataclass(frozen=True)
 class RobotPorts:
-    """Everything a behaviour may use of the robot, handed to `tree.setup(robot=...)`."""
+    """Everything a behaviour may use of the robot, handed to `tree.setup(robot=...)`.
+
+    `laser` and `map` are optional: without them the tree makes its scan from the camera's
+    depth and its grid from the scans."""
 
     camera: Camera
     base: Base
     pose: PoseSource
     clock: Clock
+    laser: LaserSource | None = None
+    map: MapSource | None = None
 
 
 @runtime_checkable

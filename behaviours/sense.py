@@ -8,6 +8,7 @@ from py_trees.common import Access, Status
 from behaviours import keys
 from behaviours.robot_behaviour import RobotBehaviour
 from mapping.occupancy import OccupancyGrid, OccupancyParams
+from perception.sensors import DepthFrame, LaserScan
 from perception.virtual_laser import VirtualLaser, VirtualLaserParams
 
 
@@ -51,8 +52,10 @@ class IntegrateDepth(RobotBehaviour):
     max_height) of the points that make the scan [m]: the paper slices at 0.28 m, which
     misses chair seats and table edges the robot then drives into, so the mission's default
     band spans the robot's height. `occupancy` is the inverse sensor model of a new grid.
-    SUCCESS, or FAILURE when the camera's depth frames are not exact up to the band's top
-    (DepthFrame.exact_below_m).
+    With a laser among the robot's ports its scans are used instead of the camera's (+inf
+    beams clear to range_max, REP 117), and with a mapper (SLAM's /map) its grid is taken as
+    MAP_OCCUPANCY as it is. SUCCESS, or FAILURE when the camera's depth frames are not exact
+    up to the band's top (DepthFrame.exact_below_m).
     """
 
     def __init__(
@@ -81,13 +84,48 @@ class IntegrateDepth(RobotBehaviour):
         self._laser: VirtualLaser | None = None
 
     def update(self) -> Status:
-        frame = self.robot.camera.capture_depth()
-        if frame.exact_below_m < self.band_m[1]:
-            self.feedback_message = (
-                f"the camera's depth frames are exact only below {frame.exact_below_m} m, "
-                f"under the top of the laser band {self.band_m[1]} m"
-            )
-            return Status.FAILURE
+        robot = self.robot
+        if robot.map is not None:  # a mapper on the robot (SLAM) owns the grid
+            self.bb.set(keys.MAP_OCCUPANCY, robot.map.occupancy())
+            self.feedback_message = "map from the robot's mapper"
+            return Status.SUCCESS
+        frame: DepthFrame | None = None
+        if robot.laser is not None:
+            scan = robot.laser.scan()
+            # REP 117: +inf is no return (clears to range_max); NaN and −inf are skipped.
+            clear_m = np.full(scan.ranges.shape, float(scan.range_max))
+            clear_from_m = np.zeros(scan.ranges.shape)
+        else:
+            frame = robot.camera.capture_depth()
+            if frame.exact_below_m < self.band_m[1]:
+                self.feedback_message = (
+                    f"the camera's depth frames are exact only below {frame.exact_below_m} m, "
+                    f"under the top of the laser band {self.band_m[1]} m"
+                )
+                return Status.FAILURE
+            scan, clear_m, clear_from_m = self._virtual_scan(frame)
+        if self.bb.exists(keys.MAP_OCCUPANCY):
+            grid = self.bb.get(keys.MAP_OCCUPANCY)
+        else:
+            grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
+        used = grid.update(
+            scan,
+            self.bb.get(keys.ROBOT_POSE),
+            no_return_clear_m=clear_m,
+            clear_from_m=clear_from_m,
+        )
+        if frame is not None:
+            self.bb.set(keys.SENSOR_FRAME, frame)
+        self.bb.set(keys.SENSOR_SCAN, scan)
+        self.bb.set(keys.SENSOR_CLEAR, clear_m)
+        self.bb.set(keys.SENSOR_CLEAR_FROM, clear_from_m)
+        self.bb.set(keys.MAP_OCCUPANCY, grid)
+        self.feedback_message = f"{used} beams integrated"
+        return Status.SUCCESS
+
+    def _virtual_scan(self, frame: DepthFrame) -> tuple[LaserScan, np.ndarray, np.ndarray]:
+        """The depth frame's virtual scan, how far each no-return beam may clear, and from
+        where each beam may clear (VirtualLaser.floor_seen, .near_blocked)."""
         if (
             self._laser is None
             or self._laser.intrinsics != frame.intrinsics
@@ -106,24 +144,8 @@ class IntegrateDepth(RobotBehaviour):
         floor = self._laser.floor_seen(frame.depth_m, self.floor_near_m, floor_tolerance_m)
         hidden = self._laser.near_blocked(frame.depth_m)
         clear_m = np.where(floor & ~hidden, scan.range_max, 0.0)
-        if self.bb.exists(keys.MAP_OCCUPANCY):
-            grid = self.bb.get(keys.MAP_OCCUPANCY)
-        else:
-            grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
         # Where something nearer than the camera's minimum range hides the floor, what the
         # beam passed over near the robot was not seen (a chair seat under the far wall's
         # return): keep what the grid believed there.
         clear_from_m = np.where(hidden, self._laser.params.range_min_m, 0.0)
-        used = grid.update(
-            scan,
-            self.bb.get(keys.ROBOT_POSE),
-            no_return_clear_m=clear_m,
-            clear_from_m=clear_from_m,
-        )
-        self.bb.set(keys.SENSOR_FRAME, frame)
-        self.bb.set(keys.SENSOR_SCAN, scan)
-        self.bb.set(keys.SENSOR_CLEAR, clear_m)
-        self.bb.set(keys.SENSOR_CLEAR_FROM, clear_from_m)
-        self.bb.set(keys.MAP_OCCUPANCY, grid)
-        self.feedback_message = f"{used} beams integrated"
-        return Status.SUCCESS
+        return scan, clear_m, clear_from_m

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import py_trees
@@ -11,8 +12,9 @@ from py_trees.common import Access, Status
 
 from behaviours import keys
 from behaviours.sense import IntegrateDepth, UpdatePose
-from mapping.geometry import Pose2D
-from perception.sensors import CameraIntrinsics, CameraMount, DepthFrame
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.occupancy import OccupancyGrid
+from perception.sensors import CameraIntrinsics, CameraMount, DepthFrame, LaserScan
 
 
 class WallCamera(FakeRobot):
@@ -67,3 +69,53 @@ def test_depth_frames_not_exact_up_to_the_band_top_fail_with_the_heights() -> No
     leaf.tick_once()
     assert leaf.status == Status.FAILURE
     assert "0.4 m" in leaf.feedback_message and "0.55 m" in leaf.feedback_message
+
+
+class LaserRobot(FakeRobot):
+    """A robot with a planar laser: one beam ahead hitting at 1 m, one to the left with no
+    return; its camera must not be used."""
+
+    def capture_depth(self) -> DepthFrame:
+        raise AssertionError("the camera is not used when a laser is given")
+
+    def scan(self) -> LaserScan:
+        ranges = np.array([1.0, np.inf], np.float32)
+        return LaserScan(0.0, math.pi / 2, math.pi / 2, 0.1, 3.0, ranges)
+
+
+class MapperRobot(FakeRobot):
+    """A robot whose SLAM node publishes the map."""
+
+    grid = OccupancyGrid(GridGeometry(0.05, 0.0, 0.0, 10, 10), np.full((10, 10), 3.0, np.float32))
+
+    def capture_depth(self) -> DepthFrame:
+        raise AssertionError("the camera is not used when a mapper is given")
+
+    def occupancy(self) -> OccupancyGrid:
+        return self.grid
+
+
+def test_a_laser_port_replaces_the_virtual_scan_and_a_mapper_the_grid() -> None:
+    writer = py_trees.blackboard.Client(name="w")
+    writer.register_key(key=keys.ROBOT_POSE, access=Access.WRITE)
+    writer.set(keys.ROBOT_POSE, Pose2D(0.0, 0.0, 0.0))
+    robot = LaserRobot()
+    leaf = IntegrateDepth()
+    leaf.setup(robot=replace(robot.ports(), laser=robot))
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS
+    grid = leaf.bb.get(keys.MAP_OCCUPANCY)
+    g = grid.geometry
+    hit, before, left = (
+        g.world_to_cell(1.02, 0.0),
+        g.world_to_cell(0.5, 0.0),
+        g.world_to_cell(0.0, 2.5),
+    )
+    assert grid.occupied_mask()[hit[0], hit[1]] and grid.free_mask()[before[0], before[1]]
+    assert grid.free_mask()[left[0], left[1]]  # the no-return beam cleared to range_max
+    mapper = MapperRobot()
+    leaf = IntegrateDepth(name="with mapper")
+    leaf.setup(robot=replace(mapper.ports(), map=mapper))
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS
+    assert leaf.bb.get(keys.MAP_OCCUPANCY) is MapperRobot.grid

@@ -48,7 +48,6 @@ def run_node(params: NodeParams, node_name: str = "semantic_explorer") -> int:
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 
-    from behaviours.ports import RobotPorts
     from mission.outputs import MissionOutputs
     from mission.recording import Recorders
     from perception.classifier.classifier import PlaceClassifier
@@ -96,7 +95,7 @@ def run_node(params: NodeParams, node_name: str = "semantic_explorer") -> int:
     classifier = PlaceClassifier(params.model or shipped_model_path(), runtime="onnx")
     tree = py_trees.trees.BehaviourTree(create_exploration_tree(TreeParams()))
     tree.setup(
-        robot=RobotPorts(ports, ports, ports, ports),
+        robot=ports.robot_ports(),
         classifier=classifier,
         recorder=Recorders(outputs, ports),
     )

@@ -21,6 +21,8 @@ semantic_explorer:
       odom: /odom
       tf: /tf
       bumper: ""               # std_msgs/Bool on contact; empty: none
+      scan: ""                 # a real laser instead of the virtual scan, e.g. /scan; empty: none
+      slam_map: ""             # slam_toolbox's map instead of the tree's grid, e.g. /slam/map
       cmd_vel: /cmd_vel
       map: /map
       semantic_map: /semantic_map

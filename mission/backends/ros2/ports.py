@@ -21,14 +21,14 @@ import py_trees
 import yaml
 
 from behaviours import keys
-from behaviours.ports import ObservedPlace
+from behaviours.ports import ObservedPlace, RobotPorts
 from mapping.frontiers import frontier_mask
 from mapping.geometry import Odometry, Pose2D
 from mapping.occupancy import OccupancyGrid
 from mission.backends.ros2 import conversions as conv
 from mission.backends.ros2.errors import Ros2Error
 from perception.categories import CATEGORIES
-from perception.sensors import CameraMount, DepthFrame, RgbdFrame
+from perception.sensors import CameraMount, DepthFrame, LaserScan, RgbdFrame
 
 Publish = Callable[[str, str, Any], None]
 """publish(topic, msgtype, message of the rosbags typestore)."""
@@ -50,6 +50,12 @@ class NodeTopics:
     tf: str = "/tf"
     bumper: str = ""
     """std_msgs/Bool, true on contact; empty: the robot has no bumper topic (never bumped)."""
+    scan: str = ""
+    """sensor_msgs/LaserScan of a real laser at the base (frame at base_link's origin and
+    heading) used instead of the camera's virtual scan; empty: the virtual scan."""
+    slam_map: str = ""
+    """nav_msgs/OccupancyGrid from a SLAM node (slam_toolbox's /map) used instead of the
+    tree's own grid; empty: the tree maps. Must differ from `map`, which the node publishes."""
     cmd_vel: str = "/cmd_vel"
     map: str = "/map"
     semantic_map: str = "/semantic_map"
@@ -88,6 +94,11 @@ class NodeParams:
                 raise Ros2Error(f"parameter {name} {value!r} must be a positive number")
         if len(self.camera_mount) != 5:
             raise Ros2Error(f"parameter camera_mount {self.camera_mount!r} needs 5 numbers")
+        if self.topics.slam_map and self.topics.slam_map == self.topics.map:
+            raise Ros2Error(
+                f"topics.slam_map {self.topics.slam_map!r} is also topics.map, which the node "
+                "publishes: give the node's map another name"
+            )
 
 
 def load_params(path: str | Path, node_name: str = "semantic_explorer") -> NodeParams:
@@ -131,6 +142,10 @@ def subscriptions(params: NodeParams) -> dict[str, str]:
     }
     if t.bumper:
         subs[t.bumper] = conv.BOOL
+    if t.scan:
+        subs[t.scan] = conv.LASER_SCAN
+    if t.slam_map:
+        subs[t.slam_map] = conv.OCCUPANCY_GRID
     return subs
 
 
@@ -232,7 +247,8 @@ class Ros2Ports:
         t = self.params.topics
         with self._lock:
             have = set(self._latest)
-        out = [n for n in (t.color, t.depth, t.camera_info) if n not in have]
+        needed = [t.color, t.depth, t.camera_info, t.scan, t.slam_map]
+        out = [n for n in needed if n and n not in have]
         try:
             self.pose_map()
         except SensorNotReady:
@@ -275,6 +291,27 @@ class Ros2Ports:
                 f"{intr.width}x{intr.height}"
             )
         return DepthFrame(depth, intr, self.mount, stamp)
+
+    # ------------------------------------------------------------------ LaserSource, MapSource
+    def scan(self) -> LaserScan:
+        """The latest real laser scan (topics.scan), fresh within max_age_s."""
+        msg = self._decode(self.params.topics.scan)
+        stamp = conv.seconds_from_time(msg.header.stamp)
+        self._fresh(self.params.topics.scan, stamp)
+        return conv.laser_scan_from_msg(msg)
+
+    def occupancy(self) -> OccupancyGrid:
+        """The latest map of the SLAM node (topics.slam_map); maps come slowly, so no age
+        limit."""
+        return conv.occupancy_grid_from_msg(self._decode(self.params.topics.slam_map))
+
+    def robot_ports(self) -> RobotPorts:
+        """These ports as the tree's RobotPorts, with the laser and the mapper when their
+        topics are set."""
+        t = self.params.topics
+        return RobotPorts(
+            self, self, self, self, laser=self if t.scan else None, map=self if t.slam_map else None
+        )
 
     # ------------------------------------------------------------------ PoseSource
     def _update_transforms(self) -> None:

@@ -222,3 +222,33 @@ def test_message_classes_resolve_with_rclpy() -> None:
 
     for msgtype in {**subscriptions(NodeParams()), **publications(NodeParams())}.values():
         assert message_class(msgtype).__name__ == msgtype.rsplit("/", 1)[1]
+
+
+def test_a_real_laser_and_a_slam_map_become_ports_when_their_topics_are_set() -> None:
+    from behaviours.ports import LaserSource, MapSource
+    from mapping.geometry import GridGeometry
+    from mapping.occupancy import OccupancyGrid
+
+    assert Harness().ports.robot_ports().laser is None  # off by default: the virtual scan
+    h = Harness(NodeParams(topics=NodeTopics(scan="/scan", slam_map="/slam/map")))
+    ports = h.ports.robot_ports()
+    assert isinstance(ports.laser, LaserSource) and isinstance(ports.map, MapSource)
+    assert "/scan" in h.ports.missing() and "/slam/map" in h.ports.missing()
+    scan = LaserScan(-1.0, 1.0, 1.0, 0.1, 8.0, np.array([1.0, np.inf, 2.5], np.float32), 9.9)
+    h.feed("/scan", conv.laser_scan_msg(scan), conv.LASER_SCAN)
+    got = h.ports.scan()
+    np.testing.assert_array_equal(got.ranges, scan.ranges)
+    assert got.range_max == pytest.approx(8.0)
+    log_odds = np.zeros((4, 5), np.float32)
+    log_odds[1, 2] = 3.0
+    grid = OccupancyGrid(GridGeometry(0.05, 1.0, 2.0, 5, 4), log_odds)
+    h.feed("/slam/map", conv.occupancy_grid_msg(grid, 9.0), conv.OCCUPANCY_GRID)
+    slam = h.ports.occupancy()
+    assert slam.geometry == grid.geometry
+    np.testing.assert_array_equal(slam.occupied_mask(), grid.occupied_mask())
+    h.t = 20.0  # the scan is now stale, the map is not held to an age
+    with pytest.raises(SensorNotReady, match="/scan"):
+        h.ports.scan()
+    assert h.ports.occupancy().geometry == grid.geometry
+    with pytest.raises(Ros2Error, match="slam_map '/map' is also topics.map"):
+        NodeParams(topics=NodeTopics(slam_map="/map"))
