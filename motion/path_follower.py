@@ -92,7 +92,8 @@ def follow_path(
     obstacles_xy: (K, 2) mapped obstacle centres [m] near the robot, or None to skip the
     check. With them, a command whose arc to the carrot would pass too near one
     (motion.safety) is retried with the carrot at half and a quarter of the lookahead —
-    a nearer carrot cuts less of a corner — and the step is `blocked` when none is clear.
+    a nearer carrot cuts less of a corner; when none is clear the robot turns to face the
+    nearest carrot, and the step is `blocked` once it faces it.
     """
     path = _check_path(path_xy)
     here = np.array([pose.x_m, pose.y_m])
@@ -114,7 +115,24 @@ def follow_path(
         reach = float(np.linalg.norm(carrot - here))
         if obstacles_xy is None or arc_is_clear(pose, command, reach, obstacles_xy, safety):
             return FollowerOutput(command, False, remaining, progress)
+    # No arc is clear: turn on the spot to face the nearest carrot first (always safe for a
+    # disc), and call it blocked only when already facing it.
+    heading_error = _heading_error(pose, carrot)
+    if abs(heading_error) > ALIGN_BEFORE_BLOCKED_RAD:
+        turn = VelocityCommand(0.0, math.copysign(params.max_angular_radps, heading_error))
+        return FollowerOutput(turn, False, remaining, progress)
     return FollowerOutput(STOP, False, remaining, progress, blocked=True)
+
+
+ALIGN_BEFORE_BLOCKED_RAD = 0.2
+"""Heading error [rad] to the nearest carrot above which a blocked robot turns to face it."""
+
+
+def _heading_error(pose: Pose2D, carrot: np.ndarray) -> float:
+    """Angle [rad] from the robot's heading to the carrot [m, map frame]."""
+    dx, dy = carrot[0] - pose.x_m, carrot[1] - pose.y_m
+    c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
+    return math.atan2(-s * dx + c * dy, c * dx + s * dy)
 
 
 def _pursue(
@@ -125,7 +143,7 @@ def _pursue(
     dx, dy = carrot[0] - pose.x_m, carrot[1] - pose.y_m
     c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
     x_r, y_r = c * dx + s * dy, -s * dx + c * dy  # carrot in the robot frame
-    heading_error = math.atan2(y_r, x_r)
+    heading_error = _heading_error(pose, carrot)
     if abs(heading_error) > params.rotate_in_place_rad:
         return VelocityCommand(0.0, math.copysign(params.max_angular_radps, heading_error))
     dist2 = x_r * x_r + y_r * y_r

@@ -26,8 +26,9 @@ class SafetyParams:
     cell: the robot's radius 0.18 m, plus a cell's worth of map error, plus what sticks out
     under the laser band (an office chair's star base reaches 5 cm past its seat).
     step_m [m]: spacing of the poses checked along an arc. A robot nearer than clearance_m
-    (it arrived before the obstacle was mapped) may leave on an arc that dips at most
-    leave_tolerance_m [m] closer on the way, never within contact_m [m] (the radius and 1 cm).
+    (it arrived before the obstacle was mapped) may go on along or away from it on an arc
+    that dips at most leave_tolerance_m [m] closer, never within contact_m [m] (the radius
+    and 1 cm): a robot trapped by its own margin would give up every goal.
     """
 
     clearance_m: float = 0.25
@@ -87,8 +88,8 @@ def arc_is_clear(
 ) -> bool:
     """Whether driving `command` for `length_m` [m] keeps the centre `clearance_m` from every
     obstacle centre in `obstacles_xy` (K, 2) [m]. A robot already closer than that may still
-    leave: the arc must end farther away than it starts and never come within
-    `leave_tolerance_m` closer than the start, nor within `contact_m`."""
+    move on, along or away from the obstacle, on an arc that comes at most
+    `leave_tolerance_m` closer than the start and never within `contact_m`."""
     p = params or SafetyParams()
     obstacles = np.asarray(obstacles_xy, dtype=np.float64).reshape(-1, 2)
     if obstacles.shape[0] == 0 or command.linear_mps == 0.0:
@@ -99,4 +100,4 @@ def arc_is_clear(
     if start >= p.clearance_m:
         return bool(np.all(ahead >= p.clearance_m))
     floor = max(start - p.leave_tolerance_m, p.contact_m)
-    return bool(ahead[-1] > start and np.all(ahead >= floor))
+    return bool(np.all(ahead >= floor))

@@ -39,17 +39,18 @@ def test_an_arc_into_an_obstacle_is_refused_and_one_past_it_is_not() -> None:
     assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 1.0, np.zeros((0, 2)))
 
 
-def test_a_robot_too_close_may_leave_but_not_creep_along_or_closer() -> None:
+def test_a_robot_too_close_may_go_along_or_away_but_not_closer() -> None:
     pose = Pose2D(0.0, 0.0, 0.0)
     behind = np.array([[-0.2, 0.0]])  # nearer than the clearance already
     assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 0.5, behind)
     assert not arc_is_clear(pose, VelocityCommand(-0.1, 0.0), 0.1, behind)
-    # Beside a wall 0.21 m to the left: straight along it does not leave; veering off does,
-    # though its first steps dip a little closer (within the 2 cm tolerance).
+    # Beside a wall 0.21 m to the left: along it or away from it, yes; towards it, no.
     wall = np.array([[x, 0.21] for x in np.arange(-1.0, 1.0, 0.05)])
-    assert not arc_is_clear(pose, VelocityCommand(0.3, 0.0), 0.3, wall)
+    assert arc_is_clear(pose, VelocityCommand(0.3, 0.0), 0.3, wall)
     assert arc_is_clear(Pose2D(0.0, 0.0, -0.6), VelocityCommand(0.3, 0.0), 0.3, wall)
     assert not arc_is_clear(Pose2D(0.0, 0.0, 0.6), VelocityCommand(0.3, 0.0), 0.3, wall)
+    # A slow drift closer stops at contact_m (0.19 m), whatever the start.
+    assert not arc_is_clear(pose, VelocityCommand(0.3, 0.02), 1.0, wall)
 
 
 def test_obstacles_near_lists_occupied_cell_centres_in_the_window() -> None:
@@ -85,3 +86,13 @@ def test_the_follower_shortens_its_carrot_round_a_corner_and_blocks_in_a_dead_en
 def test_safety_parameters_are_checked() -> None:
     with pytest.raises(MotionError, match="clearance_m=-1"):
         SafetyParams(clearance_m=-1.0)
+
+
+def test_a_blocked_robot_first_turns_to_face_its_path() -> None:
+    path = np.array([[0.0, 0.0], [2.0, 0.0]])
+    obstacle = np.array([[0.2, -0.05]])  # just right of the path, close ahead
+    turned = follow_path(Pose2D(0.0, 0.0, 0.5), path, 0.0, FollowerParams(), obstacle)
+    assert not turned.blocked
+    assert turned.command.linear_mps == 0.0 and turned.command.angular_radps < 0.0
+    facing = follow_path(Pose2D(0.0, 0.0, 0.0), path, 0.0, FollowerParams(), obstacle)
+    assert facing.blocked
