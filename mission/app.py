@@ -33,7 +33,8 @@ class SimMission:
     seed: int = 0
     model: Path | None = None
     params: TreeParams = TreeParams()
-    dt_s: float = 0.1
+    dt_s: float = 0.2
+    """Tree tick period [s] of simulated time: 5 Hz, sensing on every tick (6 cm at 0.3 m/s)."""
     max_sim_time_s: float = 3600.0
     coverage_every_s: float = 5.0
     runtime: str = "onnx"

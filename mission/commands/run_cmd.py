@@ -48,9 +48,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="frontier strategy (default: utility)",
     )
     run.add_argument(
-        "--max-sim-time", type=float, help="limit [s] of simulated time (default: 1800)"
+        "--max-sim-time", type=float, help="limit [s] of simulated time (default: 3600)"
     )
-    run.add_argument("--dt", type=float, help="control period [s] of simulated time (default: 0.1)")
+    run.add_argument(
+        "--dt", type=float, help="tree tick period [s] of simulated time (default: 0.2)"
+    )
     run.add_argument(
         "--record", action="store_true", help="also write the mission as a rosbag2 folder DIR/bag"
     )
