@@ -23,6 +23,11 @@ WORLDS = (
 )
 
 
+def _m(value: float | None) -> str:
+    """A path length [m] to one decimal, or "—" when never reached."""
+    return "—" if value is None else f"{value:.1f}"
+
+
 def _short(world: str) -> str:
     return Path(world.split(":", 1)[1]).stem if world.startswith("floorplan:") else world
 
@@ -52,8 +57,8 @@ def main(argv: list[str] | None = None) -> None:
                 f"{report['semantic_accuracy']:.3f} | {report['collisions']} | "
                 f"{report['termination_reason']} | {report['wall_time_s']:.0f} | "
                 f"{report['path_length_m']:.1f} | {t90 if t90 is None else round(t90)} | "
-                f"{t95 if t95 is None else round(t95)} | {report['path_to_90_m']} | "
-                f"{report['path_to_95_m']} |"
+                f"{t95 if t95 is None else round(t95)} | {_m(report['path_to_90_m'])} | "
+                f"{_m(report['path_to_95_m'])} |"
             )
     header = (
         "| world | strategy | coverage | semantic acc. | collisions | termination | wall s "
