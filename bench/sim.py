@@ -1,5 +1,7 @@
 """Simulator figures: ms per RGB-D frame (ours, one render pass, against mujoco.Renderer's two
-passes side by side), seconds per 8-view sweep, seconds to build the default world, peak memory.
+passes side by side), ms per 160×120 sensing depth frame (ours, culled, against
+mujoco.Renderer's depth pass), seconds per 8-view sweep, seconds to build the default world,
+peak memory.
 
     python -m bench.sim [--world default] [--frames 40]
 
@@ -45,8 +47,23 @@ def _ours_ms(model: Any, poses: list[Pose2D], width: int, height: int) -> float:
         return (time.perf_counter() - start) / len(poses) * 1e3
 
 
-def _peer_ms(model: Any, poses: list[Pose2D], width: int, height: int) -> float:
-    """mujoco.Renderer as documented: one RGB render and one depth render per frame."""
+def _ours_depth_ms(model: Any, poses: list[Pose2D], width: int, height: int) -> float:
+    """The sensing frame: depth only, exact below the robot's 0.55 m, culled."""
+    with RgbdCamera(model, width=width, height=height, exact_below_m=0.55) as cam:
+        cam.set_pose(poses[0])
+        cam.render_depth()
+        start = time.perf_counter()
+        for pose in poses:
+            cam.set_pose(pose)
+            cam.render_depth()
+        return (time.perf_counter() - start) / len(poses) * 1e3
+
+
+def _peer_ms(
+    model: Any, poses: list[Pose2D], width: int, height: int, colour: bool = True
+) -> float:
+    """mujoco.Renderer as documented: one RGB render (unless not `colour`) and one depth
+    render per frame."""
     mujoco = import_mujoco()
     data = mujoco.MjData(model)
     body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, ROBOT_BODY)
@@ -62,7 +79,8 @@ def _peer_ms(model: Any, poses: list[Pose2D], width: int, height: int) -> float:
             mujoco.mj_camlight(model, data)
             start = time.perf_counter()
             renderer.update_scene(data, camera=CAMERA_NAME)
-            renderer.render()
+            if colour:
+                renderer.render()
             renderer.enable_depth_rendering()
             renderer.render()
             renderer.disable_depth_rendering()
@@ -100,6 +118,10 @@ def main() -> None:
         print(
             f"| ms per RGB-D frame {width}×{height} | {ours:.1f} | {peer:.1f} | {peer / ours:.2f} |"
         )
+
+    ours = _ours_depth_ms(model, poses, 160, 120)
+    peer = _peer_ms(model, poses, 160, 120, colour=False)
+    print(f"| ms per sensing depth frame 160×120 | {ours:.1f} | {peer:.1f} | {peer / ours:.2f} |")
 
     with SimBackend(world) as sim:
         sweep(sim, poses[0].x_m, poses[0].y_m, 0.0)  # warm-up (starts the renderer)
