@@ -125,3 +125,15 @@ def test_resume_of_a_folder_without_a_mission_is_one_line(tmp_path: Path) -> Non
     )
     assert done.returncode != 0 and "no config.yaml there" in done.stderr
     assert len([line for line in done.stderr.splitlines() if line.strip()]) == 1
+
+
+@pytest.mark.slow
+def test_the_default_world_is_explored_to_its_targets(tmp_path: Path) -> None:
+    # The targets on the default building (about 2 minutes on 2 cores).
+    out = tmp_path / "run"
+    assert main(["run", "--world", "default", "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["termination_reason"] == "no_frontiers"
+    assert report["coverage"] >= 0.95 and report["semantic_accuracy"] >= 0.90
+    assert report["collisions"] == 0
+    assert report["places"] == len(list((out / "places").iterdir()))
