@@ -198,19 +198,19 @@ def test_tree_snapshot_lists_every_node() -> None:
     assert snap["tip"] == "A" and [n["depth"] for n in snap["nodes"]] == [0, 1]
 
 
-def test_without_ros2_the_command_says_what_to_install() -> None:
+def test_without_ros2_the_command_says_what_to_install(tmp_path: Path) -> None:
+    import os
     import subprocess
     import sys
 
-    try:
-        import rclpy  # noqa: F401
-
-        pytest.skip("rclpy is importable here")
-    except ImportError:
-        pass
+    # Hide any installed rclpy behind one that fails to import, so this runs everywhere.
+    (tmp_path / "rclpy").mkdir()
+    (tmp_path / "rclpy" / "__init__.py").write_text("raise ImportError('no rclpy')\n")
+    root = Path(__file__).resolve().parents[4]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(root)])}
     done = subprocess.run(
         [sys.executable, "-m", "mission.cli", "ros2", "run", "--params", str(PARAMS_YAML)],
-        capture_output=True, text=True, check=False,
+        capture_output=True, text=True, check=False, env=env,
     )  # fmt: skip
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     assert done.returncode == 2 and len(lines) == 1 and "source /opt/ros" in lines[0]
