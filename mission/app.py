@@ -3,7 +3,6 @@ progress, report. The command line (`run`) is a thin shell over `run_sim_mission
 
 from __future__ import annotations
 
-import logging
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,7 +14,7 @@ from behaviours import keys
 from behaviours.ports import RobotPorts
 from mission.backends.sim.backend import SimBackend
 from mission.backends.sim.worldspec import load_world
-from mission.outputs import MissionOutputs, write_json_atomic
+from mission.outputs import MissionOutputs, mission_log, write_json_atomic
 from mission.recording import BAG_DIR, Recorders, maybe_record, mission_info
 from mission.report import CoverageTrace, build_report
 from mission.resume import blackboard_values, load_state, save_state
@@ -40,19 +39,6 @@ class SimMission:
     runtime: str = "onnx"
 
 
-def _logger(out_dir: Path) -> logging.Logger:
-    log = logging.getLogger(f"semantic_explorer.mission.{out_dir}")
-    log.setLevel(logging.INFO)
-    log.propagate = False
-    for old in list(log.handlers):  # a second run into the same folder in this process
-        log.removeHandler(old)
-        old.close()
-    handler = logging.FileHandler(out_dir / "mission.log", mode="a")
-    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
-    log.addHandler(handler)
-    return log
-
-
 def run_sim_mission(
     mission: SimMission,
     out_dir: Path,
@@ -68,7 +54,7 @@ def run_sim_mission(
     from perception.classifier.shipped_model import shipped_model_path
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    log = _logger(out_dir)
+    log = mission_log(out_dir, "mission")
     world = load_world(mission.world, mission.seed)
     classifier = PlaceClassifier(mission.model or shipped_model_path(), runtime=mission.runtime)
     state = load_state(out_dir, mission.params.occupancy) if resume else None

@@ -103,6 +103,22 @@ def write_maps(out_dir: Path, blackboard: dict[str, Any]) -> None:
     )
 
 
+def mission_log(out_dir: Path, kind: str) -> logging.Logger:
+    """The logger that appends to `out_dir/mission.log` (timestamped lines), one per folder
+    and `kind` ("mission", "replay"); a second run into the same folder in this process
+    replaces its handler instead of writing every line twice."""
+    log = logging.getLogger(f"semantic_explorer.{kind}.{out_dir}")
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    for old in list(log.handlers):
+        log.removeHandler(old)
+        old.close()
+    handler = logging.FileHandler(out_dir / "mission.log", mode="a")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
+    log.addHandler(handler)
+    return log
+
+
 class MissionOutputs:
     """The Recorder of a run writing into `out_dir`; logs one line per place.
 

@@ -50,7 +50,7 @@ from mission.bags.reader import (
 )
 from mission.bags.topics import BagFrames, BagTopics
 from mission.errors import MissionError, UsageError
-from mission.outputs import MissionOutputs, write_json_atomic
+from mission.outputs import MissionOutputs, mission_log, write_json_atomic
 from perception.errors import PerceptionError
 from perception.sensors import CameraIntrinsics, CameraMount, LaserScan, RgbdFrame
 from perception.stitching import stitch_views
@@ -535,19 +535,6 @@ class Replay:
         self.outputs.mission_finished(self.snapshot())
 
 
-def _logger(out_dir: Path) -> logging.Logger:
-    log = logging.getLogger(f"semantic_explorer.replay.{out_dir}")
-    log.setLevel(logging.INFO)
-    log.propagate = False
-    for old in list(log.handlers):
-        log.removeHandler(old)
-        old.close()
-    handler = logging.FileHandler(out_dir / "mission.log", mode="a")
-    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
-    log.addHandler(handler)
-    return log
-
-
 def replay_bag(
     bag: str | Path,
     out_dir: str | Path,
@@ -569,7 +556,7 @@ def replay_bag(
     wanted += list(topics.events())
     messages, problems = read_bag(src, wanted)
     out.mkdir(parents=True, exist_ok=True)
-    log = _logger(out)
+    log = mission_log(out, "replay")
     if classifier is None:
         from perception.classifier.classifier import PlaceClassifier
         from perception.classifier.shipped_model import shipped_model_path
