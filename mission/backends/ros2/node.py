@@ -48,7 +48,7 @@ def run_node(params: NodeParams, node_name: str = "semantic_explorer") -> int:
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 
-    from mission.outputs import MissionOutputs
+    from mission.outputs import MissionOutputs, mission_log
     from mission.recording import Recorders
     from perception.classifier.classifier import PlaceClassifier
     from perception.classifier.shipped_model import shipped_model_path
@@ -86,12 +86,7 @@ def run_node(params: NodeParams, node_name: str = "semantic_explorer") -> int:
         )
     out_dir = Path(params.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    import logging
-
-    log = logging.getLogger("semantic_explorer.ros2")
-    log.addHandler(logging.FileHandler(out_dir / "mission.log"))
-    log.setLevel(logging.INFO)
-    outputs = MissionOutputs(out_dir, log)
+    outputs = MissionOutputs(out_dir, mission_log(out_dir, "ros2"))
     classifier = PlaceClassifier(params.model or shipped_model_path(), runtime="onnx")
     tree = py_trees.trees.BehaviourTree(create_exploration_tree(TreeParams()))
     tree.setup(
