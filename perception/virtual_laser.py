@@ -198,7 +198,6 @@ class VirtualLaser:
         passes above the slice height only before 0.44·d, so every obstacle in the slice
         between about half a metre and d would have hidden it.
         """
-        p = self.params
         d = self._checked(depth_m).reshape(-1)
         with np.errstate(invalid="ignore"):
             z = self._origin[2] + self._dir[2] * d
@@ -207,12 +206,7 @@ class VirtualLaser:
             x = float(self._origin[0]) + self._dir[0, keep] * dd
             y = float(self._origin[1]) + self._dir[1, keep] * dd
             near = np.hypot(x, y) <= near_m
-        angle = np.arctan2(y[near], x[near])
-        inside = (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
-        index = np.floor((angle[inside] - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
-        seen = np.zeros(p.ray_count, dtype=bool)
-        seen[np.clip(index, 0, p.ray_count - 1)] = True
-        return seen
+        return self._rays_towards(np.arctan2(y[near], x[near]))
 
     def near_blocked(self, depth_m: np.ndarray) -> np.ndarray:
         """(N,) bool per ray of `scan`: whether something closer than range_min hides the
@@ -226,13 +220,16 @@ class VirtualLaser:
         d = self._checked(depth_m).reshape(-1)
         invalid = ~(d > 0.0) | ~np.isfinite(d)
         suspect = np.flatnonzero(invalid & self._floor_in_range)
+        return self._rays_towards(np.arctan2(self._dir[1, suspect], self._dir[0, suspect]))
+
+    def _rays_towards(self, angle: np.ndarray) -> np.ndarray:
+        """(N,) bool: the rays of `scan` that some bearing in `angle` [rad] falls into."""
         p = self.params
-        angle = np.arctan2(self._dir[1, suspect], self._dir[0, suspect])
         inside = (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
         index = np.floor((angle[inside] - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
-        blocked = np.zeros(p.ray_count, dtype=bool)
-        blocked[np.clip(index, 0, p.ray_count - 1)] = True
-        return blocked
+        mask = np.zeros(p.ray_count, dtype=bool)
+        mask[np.clip(index, 0, p.ray_count - 1)] = True
+        return mask
 
     def _checked(self, depth_m: np.ndarray) -> np.ndarray:
         shape = (self.intrinsics.height, self.intrinsics.width)
