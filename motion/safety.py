@@ -55,9 +55,11 @@ def obstacles_near(
     r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
     if r0 >= r1 or c0 >= c1:
         return np.zeros((0, 2))
-    blocking = grid.occupied_mask()[r0:r1, c0:c1]
+    # Thresholds on the window only: this runs every tick, the grid may be large.
+    window = grid.log_odds[r0:r1, c0:c1]
+    blocking = window >= np.float32(grid.params.occupied_log_odds)
     if unknown:
-        blocking = blocking | grid.unknown_mask()[r0:r1, c0:c1]
+        blocking |= window > np.float32(grid.params.free_log_odds)
     rows, cols = np.nonzero(blocking)
     return np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
 
