@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import astuple, dataclass
+from dataclasses import dataclass
 
 from mission.backends.ros2 import conversions as conv
 
@@ -32,8 +32,17 @@ class BagTopics:
     Foxglove and RViz place /scan and the images (replay does not need it)."""
 
     def all(self) -> tuple[str, ...]:
-        """The eight standard ROS streams (tf … semantic_map), in field order."""
-        return tuple(str(t) for t in astuple(self))[:8]
+        """The eight standard ROS streams (tf … semantic_map)."""
+        return (
+            self.tf,
+            self.odom,
+            self.color,
+            self.depth,
+            self.camera_info,
+            self.scan,
+            self.map,
+            self.semantic_map,
+        )
 
     def events(self) -> tuple[str, ...]:
         """Our own JSON event topics (place, mission, scan_geometry, scan_clearing)."""
