@@ -36,6 +36,11 @@ MIN_SEPARATION_M = 1.0
 """Least distance between two places of one building [m]."""
 MIN_CATEGORY_CELLS = 40
 """A building offers a category only with at least this many reachable cells (0.1 m²)."""
+DOORWAY_PLACE_RADIUS_M = 0.5
+"""A `doorway` place stands within this distance of a door opening's centre [m]: in the door
+or just in front of it, where the paper's doorway images are taken. (The world's doorway zone,
+1 m either side, is what the mission's semantic map is scored against; a place near its rim
+mostly sees the room it stands in, and a classifier cannot tell it from that room.)"""
 PLACES_PER_TASK = 8
 """Places of one building rendered by one worker task (the world is built once per task run)."""
 _BUILD_FILE = "build.json"
@@ -151,14 +156,37 @@ def _candidates(world: World) -> dict[int, dict[int, np.ndarray]]:
     """{category index: {room id: (K,) flat indices of reachable cells}}."""
     cats = world.category_map
     free = world.reachable_free
+    in_door = _near_door_centres(world, DOORWAY_PLACE_RADIUS_M)
+    doorway = CATEGORIES.index("doorway")
     out: dict[int, dict[int, np.ndarray]] = {}
     for c in range(len(CATEGORIES)):
-        cells = np.flatnonzero((cats == c) & free)
+        wanted = (cats == c) & free
+        if c == doorway:
+            wanted &= in_door
+        cells = np.flatnonzero(wanted)
         if cells.size < MIN_CATEGORY_CELLS:
             continue
         rooms = world.room_labels.reshape(-1)[cells]
         out[c] = {int(r): cells[rooms == r] for r in np.unique(rooms)}
     return out
+
+
+def _near_door_centres(world: World, radius_m: float) -> np.ndarray:
+    """(H, W) bool: cells whose centre lies within `radius_m` [m] of a door opening's centre."""
+    geo = world.geometry
+    mask = np.zeros(geo.shape, dtype=bool)
+    reach = int(math.ceil(radius_m / geo.resolution_m)) + 1
+    for door in world.doors:
+        row, col = (int(v) for v in geo.world_to_cell(door.x_m, door.y_m))
+        r0, r1 = max(row - reach, 0), min(row + reach + 1, geo.height)
+        c0, c1 = max(col - reach, 0), min(col + reach + 1, geo.width)
+        if r0 >= r1 or c0 >= c1:
+            continue
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        centres = geo.cell_to_world(rr, cc)
+        dist = np.hypot(centres[..., 0] - door.x_m, centres[..., 1] - door.y_m)
+        mask[r0:r1, c0:c1] |= dist <= radius_m
+    return mask
 
 
 def plan_places(

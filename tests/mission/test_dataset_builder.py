@@ -15,6 +15,7 @@ from _place_set import TINY_ARGS, tiny_place_set
 
 from mission.cli import main
 from mission.dataset_builder import (
+    DOORWAY_PLACE_RADIUS_M,
     Building,
     DatasetBuildError,
     floorplans_in,
@@ -86,6 +87,25 @@ def test_plan_spreads_places_and_refuses_impossible_counts() -> None:
         assert len({j.building for j in jobs if j.category == c}) == 2  # spread over both
     with pytest.raises(DatasetBuildError, match="hold only"):
         plan_places(buildings, worlds, 100_000, np.random.default_rng(0))
+
+
+def test_doorway_places_stand_in_a_door() -> None:
+    """A doorway place is within DOORWAY_PLACE_RADIUS_M of a door's centre (plus the half-cell
+    jitter), not anywhere in the world's 1 m doorway zone."""
+    buildings = plan_buildings(6, 2, ())
+    worlds = [load_building(b) for b in buildings]
+    jobs = plan_places(buildings, worlds, 6, np.random.default_rng(1))
+    doorway = [j for j in jobs if j.category == "doorway"]
+    assert len(doorway) == 6
+    for job in doorway:
+        world = worlds[buildings.index(job.building)]
+        nearest = min(math.hypot(d.x_m - job.x_m, d.y_m - job.y_m) for d in world.doors)
+        assert nearest <= DOORWAY_PLACE_RADIUS_M + world.geometry.resolution_m, (job, nearest)
+    # the other categories keep clear of the zone, as before
+    for job in jobs:
+        if job.category != "doorway":
+            world = worlds[buildings.index(job.building)]
+            assert world.category_at(job.x_m, job.y_m) == job.category
 
 
 def test_floorplan_selection(shared_data: Path) -> None:
