@@ -1593,6 +1593,35 @@ class _Furnisher:
                 lambda r: _wall_board(r, "notice_board", _u(r, 1.0, 1.6)), "notice_board", 1
             )
 
+    def free_standing(self, category: str) -> None:
+        """The category's pieces scattered away from the walls, for a room its own furnishing
+        left (almost) bare: a round or irregular room whose main rectangle meets no wall."""
+        wood = _pick(self.rng, ("wood_light", "wood_dark"))
+        makers: dict[str, list[tuple[_Maker, str]]] = {
+            "office": [
+                (lambda r: _desk(r, with_monitor=True), "desk"),
+                (_filing_cabinet, "filing_cabinet"),
+            ],
+            "laboratory": [
+                (lambda r: _lab_bench(r, _u(r, 1.4, 2.0)), "lab_bench"),
+                (_instrument_shelf, "instrument_shelf"),
+            ],
+            "seminar_room": [
+                (lambda r: _table(r, _u(r, 1.6, 2.4), 0.5), "table"),
+                (lambda r: _chair(r, "fabric_blue"), "seat"),
+            ],
+            "study_room": [
+                (lambda r: _carrel(r, wood), "carrel"),
+                (lambda r: _bookshelf(r, height_m=_u(r, 1.6, 2.0), fill=(0.85, 1.0)), "bookshelf"),
+            ],
+            "water_room": [(_washbasin, "washbasin"), (_fridge, "fridge")],
+            "great_hall": [(lambda r: _bench(r, False), "bench"), (_plant, "plant")],
+        }
+        x0, y0, x1, y1 = self.rect
+        count = max(2, int((x1 - x0) * (y1 - y0) / 3.0))
+        for make, group in makers[category]:
+            self.scatter(make, group, count, margin_m=0.5, tries=20 * count)
+
     def corridor(self) -> None:
         rng = self.rng
         x0, y0, x1, y1 = self.rect
@@ -1720,6 +1749,9 @@ def furnish_world(
             lambda side: _is_exterior_side(side, walls, room_labels, openings, geometry),
         )
         getattr(furnisher, room.category)()
+        signature = SIGNATURE_GROUPS.get(room.category)
+        if signature and not signature & {q.group for q in placer.placed}:
+            furnisher.free_standing(room.category)
         furnisher.wall_detail()
         out += placer.placed
     return tuple(out)
@@ -1754,16 +1786,33 @@ def _leaf_fits(
     return True
 
 
+SIGNATURE_GROUPS: dict[str, set[str]] = {
+    "office": {"desk"},
+    "laboratory": {"lab_bench", "fume_hood"},
+    "seminar_room": {"seat"},
+    "study_room": {"bookshelf", "carrel"},
+    "water_room": {"toilet_stall", "washbasin", "kitchen_counter"},
+    "great_hall": {"pillar", "reception_desk", "bench"},
+}
+"""The pieces that tell a room's category: a room whose category furnishing placed none of
+them gets free-standing ones (`_Furnisher.free_standing`)."""
+WALL_SIDE_PROBES_M = (0.08, 0.15, 0.25)
+"""Depths outside a side of the room's main rectangle at which a wall is looked for [m]: the
+rectangle of a scanned plan's slightly skewed room stops a cell or few short of its walls."""
+
+
 def _is_wall_side(side: _Side, walls: np.ndarray, crop: GridGeometry) -> bool:
-    """Whether most of the strip just outside this side of the rectangle is wall."""
+    """Whether a wall runs along most of this side of the rectangle, within
+    `WALL_SIDE_PROBES_M` outside it."""
     n = max(int(side.length_m / 0.25), 2)
     along = np.linspace(0.1, side.length_m - 0.1, n)
-    pts = np.array([side.point(a, -0.08) for a in along])
-    rc = crop.world_to_cell(pts[:, 0], pts[:, 1])
-    inside = crop.contains(rc[:, 0], rc[:, 1])
-    rows, cols = rc[inside, 0], rc[inside, 1]
     is_wall = np.zeros(n, dtype=bool)
-    is_wall[np.nonzero(inside)[0]] = walls[rows, cols]
+    for depth in WALL_SIDE_PROBES_M:
+        pts = np.array([side.point(a, -depth) for a in along])
+        rc = crop.world_to_cell(pts[:, 0], pts[:, 1])
+        inside = crop.contains(rc[:, 0], rc[:, 1])
+        rows, cols = rc[inside, 0], rc[inside, 1]
+        is_wall[np.nonzero(inside)[0]] |= walls[rows, cols]
     return side.length_m >= 1.0 and float(is_wall.mean()) >= 0.8
 
 
