@@ -93,17 +93,26 @@ def room_shapes(room_labels: np.ndarray) -> list[RoomShape]:
     return shapes
 
 
+CORRIDOR_MAX_WIDTH_M = 3.2
+"""The widest (2·area/perimeter) [m] an elongated room can be and still count as a corridor."""
+HALLWAY_ELONGATION = 20.0
+"""An elongation (area/width²) at which a room is a corridor whatever its width: no room of
+that shape is a hall."""
+
+
 def assign_categories(shapes: list[RoomShape], rng: np.random.Generator) -> dict[int, str]:
     """A category per room id from its shape and size, drawn with `rng`.
 
-    Long and narrow rooms are corridors; the largest other room is the great hall; one or
-    two small ones are water rooms; medium ones laboratories or seminar rooms; the other
-    small ones offices or study rooms.
+    Long and narrow rooms are corridors (and so is a network of wider hallways, elongation
+    ≥ `HALLWAY_ELONGATION`, such as office_d's 352 m² at 3.2 m); the largest other room is
+    the great hall; one or two small ones are water rooms; medium ones laboratories or
+    seminar rooms; the other small ones offices or study rooms.
     """
     cats: dict[int, str] = {}
     rest: list[RoomShape] = []
     for s in shapes:
-        if s.elongation >= 6.0 and s.width_m <= 3.2 and s.area_m2 >= 8.0:
+        long_ = s.elongation >= 6.0 and s.area_m2 >= 8.0
+        if long_ and (s.width_m <= CORRIDOR_MAX_WIDTH_M or s.elongation >= HALLWAY_ELONGATION):
             cats[s.room_id] = "corridor"
         else:
             rest.append(s)

@@ -88,6 +88,19 @@ def test_categories_follow_shape_and_size() -> None:
     assert {cats[5], cats[6]} & {"laboratory", "seminar_room"}
 
 
+def test_a_wide_branching_hallway_is_a_corridor_not_the_hall() -> None:
+    """office_d's hallway network: 352 m², 3.22 m wide, elongation 34 (measured on the plan)."""
+    shapes = [
+        RoomShape(1, 352.0, 3.22, 34.0),
+        RoomShape(2, 60.0, 4.0, 3.8),
+        RoomShape(3, 8.0, 2.4, 1.4),
+        RoomShape(4, 30.0, 4.8, 1.3),
+        RoomShape(5, 40.0, 3.4, 8.0),  # elongated but wide and short: stays a room
+    ]
+    cats = assign_categories(shapes, np.random.default_rng(0))
+    assert cats[1] == "corridor" and cats[2] == "great_hall" and cats[5] != "corridor"
+
+
 def test_bad_input_names_the_file(tmp_path: Path, shared_data: Path) -> None:
     with pytest.raises(WorldSpecError, match="nope.png"):
         build_floorplan(tmp_path / "nope.png")
