@@ -1,8 +1,9 @@
 """The scene's material palette: names the world model uses, colours and textures the 3D
 scene gives them.
 
-Walls, floors, ceilings and lights come from palettes shared by every category and picked
-per building by the seed, so no category can be told by its colour alone.
+Walls, floors, ceilings and lights come from palettes shared by every category, picked per
+building (walls, ceilings, lights) or per room (floors) by the seed, whatever the room's
+category, so no category can be told by its colour alone.
 """
 
 from __future__ import annotations
@@ -82,5 +83,10 @@ FLOOR_PALETTE: tuple[Material, ...] = (
     Material((0.55, 0.55, 0.53, 1.0), "checker"),
     Material((0.62, 0.52, 0.40, 1.0), "grain"),
     Material((0.45, 0.48, 0.50, 1.0), "noise"),
+    Material((0.34, 0.37, 0.46, 1.0), "noise"),
+    Material((0.70, 0.66, 0.57, 1.0), "noise"),
+    Material((0.58, 0.42, 0.34, 1.0), "checker"),
 )
+"""Floor finishes: one for the building's floor plane (seen in door openings) and one drawn
+for each room, whatever its category."""
 CEILING = Material((0.93, 0.93, 0.92, 1.0))

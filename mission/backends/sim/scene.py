@@ -488,6 +488,28 @@ def _ceiling_heights(world: World) -> np.ndarray:
     return np.asarray(heights, dtype=np.float64)
 
 
+ROOM_FLOOR_M = 0.002
+"""Thickness of each room's floor finish [m], laid on the floor plane: far below the virtual
+laser's band, so the depth camera still sees it as floor."""
+
+
+def _room_floors(b: _Builder, world: World, rng: np.random.Generator) -> None:
+    """A floor finish per room, drawn from `FLOOR_PALETTE` whatever the room's category: thin
+    boxes covering the room's cells (2D texture repeated per metre on their top faces)."""
+    geo = world.geometry
+    res = geo.resolution_m
+    declared: dict[int, str] = {}
+    for room in world.rooms:
+        k = int(rng.integers(len(FLOOR_PALETTE)))
+        if k not in declared:
+            declared[k] = b.material(f"floor_{k}", FLOOR_PALETTE[k], texrepeat=1.0)
+        for r0, c0, r1, c1 in merge_rectangles(world.room_labels == room.id):
+            cx = geo.origin_x_m + (c0 + c1) / 2.0 * res
+            cy = geo.origin_y_m + (r0 + r1) / 2.0 * res
+            half = ((c1 - c0) * res / 2.0, (r1 - r0) * res / 2.0, ROOM_FLOOR_M / 2.0)
+            b.box((cx, cy, ROOM_FLOOR_M / 2.0), half, declared[k])
+
+
 def build_scene(
     world: World,
     *,
@@ -495,7 +517,8 @@ def build_scene(
 ) -> Scene:
     """The MJCF scene of `world` with a robot camera for images up to `max_size` (w, h) [px].
 
-    Wall, floor and light palettes are picked by `world.seed`; furniture materials come from
+    Wall, floor and light palettes are picked by `world.seed` (a floor finish per room);
+    furniture materials come from
     `materials.FURNITURE_MATERIALS` (WorldSpecError naming an unknown one). The camera's
     fovy gives 58° horizontally at 4:3 and the camera sits at `DEFAULT_MOUNT`;
     `camera.RgbdCamera` sets both per image size and mount.
@@ -510,6 +533,7 @@ def build_scene(
         "floor", FLOOR_PALETTE[int(rng.integers(len(FLOOR_PALETTE)))], texrepeat=1.0
     )
     ceil_mat = b.material("ceiling", CEILING)
+    _room_floors(b, world, rng)
     used = sorted({p.material for p in world.furniture})
     for name in used:
         if name not in FURNITURE_MATERIALS:

@@ -115,6 +115,45 @@ def test_scene_compiles_with_camera_ceilings_and_furniture() -> None:
     assert 'castshadow="true"' not in scene.xml
 
 
+def test_every_room_gets_a_floor_finish_of_its_own_drawn_whatever_its_category() -> None:
+    world = two_room_world()
+    scene = build_scene(world)
+    boxes = re.findall(
+        r'<geom type="box" pos="([^"]*)" size="([^"]*)" material="(floor_\d+)"/>', scene.xml
+    )
+    geo = world.geometry
+    covered = np.zeros(geo.shape, dtype=np.int32)
+    finish: dict[int, set[str]] = {}
+    for pos, size, mat in boxes:
+        x, y, z = (float(v) for v in pos.split())
+        hx, hy, hz = (float(v) for v in size.split())
+        assert z - hz >= 0.0 and z + hz <= 0.01  # far below the laser band's 3 cm
+        r0, c0 = geo.world_to_cell(x - hx + 1e-6, y - hy + 1e-6)
+        r1, c1 = geo.world_to_cell(x + hx - 1e-6, y + hy - 1e-6)
+        covered[r0 : r1 + 1, c0 : c1 + 1] += 1
+        finish.setdefault(int(world.room_labels[r0, c0]), set()).add(mat)
+    rooms = world.room_labels > 0
+    assert (covered[rooms] == 1).all() and (covered[~rooms] == 0).all()
+    assert set(finish) == {r.id for r in world.rooms}
+    assert all(len(m) == 1 for m in finish.values())  # one finish per room
+    # across seeds, each category meets several finishes
+    seen: dict[str, set[str]] = {}
+    for seed in range(8):
+        w = two_room_world(seed=seed)
+        xml = build_scene(w).xml
+        for room in w.rooms:
+            rows, cols = np.nonzero(w.room_labels == room.id)
+            x, y = (float(v) for v in w.geometry.cell_to_world(rows[0], cols[0]))
+            for pos, size, mat in re.findall(
+                r'<geom type="box" pos="([^"]*)" size="([^"]*)" material="(floor_\d+)"/>', xml
+            ):
+                px, py, _ = (float(v) for v in pos.split())
+                hx, hy, _ = (float(v) for v in size.split())
+                if abs(px - x) <= hx and abs(py - y) <= hy:
+                    seen.setdefault(room.category, set()).add(mat)
+    assert all(len(m) >= 3 for m in seen.values()), seen
+
+
 def test_the_same_seed_gives_the_same_scene_and_another_seed_other_textures() -> None:
     a, b = build_scene(two_room_world(seed=4)), build_scene(two_room_world(seed=4))
     assert a.xml == b.xml and a.assets == b.assets
