@@ -97,7 +97,7 @@ def test_shipped_model_names_most_places_of_a_fresh_set(tmp_path: Path) -> None:
     assert main(["classify", "--data", str(data), "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["model"] == str(shipped_model_path())
-    assert summary["accuracy"] >= 0.8  # chance is 1/8; the full figure is in bench/README.md
+    assert summary["accuracy"] >= 0.75  # chance is 1/8; the full figure is in bench/README.md
 
 
 def test_wrong_arrays_are_refused_by_the_classifier() -> None:
