@@ -111,8 +111,8 @@ def assign_categories(shapes: list[RoomShape], rng: np.random.Generator) -> dict
     cats: dict[int, str] = {}
     rest: list[RoomShape] = []
     for s in shapes:
-        long_ = s.elongation >= 6.0 and s.area_m2 >= 8.0
-        if long_ and (s.width_m <= CORRIDOR_MAX_WIDTH_M or s.elongation >= HALLWAY_ELONGATION):
+        elongated = s.elongation >= 6.0 and s.area_m2 >= 8.0
+        if elongated and (s.width_m <= CORRIDOR_MAX_WIDTH_M or s.elongation >= HALLWAY_ELONGATION):
             cats[s.room_id] = "corridor"
         else:
             rest.append(s)

@@ -1595,7 +1595,8 @@ class _Furnisher:
 
     def free_standing(self, category: str) -> None:
         """The category's pieces scattered away from the walls, for a room its own furnishing
-        left (almost) bare: a round or irregular room whose main rectangle meets no wall."""
+        left without any of its `SIGNATURE_GROUPS`: a round or irregular room whose main
+        rectangle meets no wall."""
         wood = _pick(self.rng, ("wood_light", "wood_dark"))
         makers: dict[str, list[tuple[_Maker, str]]] = {
             "office": [

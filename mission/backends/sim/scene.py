@@ -518,8 +518,8 @@ def build_scene(
     """The MJCF scene of `world` with a robot camera for images up to `max_size` (w, h) [px].
 
     Wall, floor and light palettes are picked by `world.seed` (a floor finish per room);
-    furniture materials come from
-    `materials.FURNITURE_MATERIALS` (WorldSpecError naming an unknown one). The camera's
+    furniture materials come from `materials.FURNITURE_MATERIALS` (WorldSpecError naming an
+    unknown one). The camera's
     fovy gives 58° horizontally at 4:3 and the camera sits at `DEFAULT_MOUNT`;
     `camera.RgbdCamera` sets both per image size and mount.
     """

@@ -115,12 +115,17 @@ def test_scene_compiles_with_camera_ceilings_and_furniture() -> None:
     assert 'castshadow="true"' not in scene.xml
 
 
+def _floor_boxes(xml: str) -> list[tuple[str, str, str]]:
+    """(pos, size, material) of every room floor box of a scene's MJCF."""
+    return re.findall(
+        r'<geom type="box" pos="([^"]*)" size="([^"]*)" material="(floor_\d+)"/>', xml
+    )
+
+
 def test_every_room_gets_a_floor_finish_of_its_own_drawn_whatever_its_category() -> None:
     world = two_room_world()
     scene = build_scene(world)
-    boxes = re.findall(
-        r'<geom type="box" pos="([^"]*)" size="([^"]*)" material="(floor_\d+)"/>', scene.xml
-    )
+    boxes = _floor_boxes(scene.xml)
     geo = world.geometry
     covered = np.zeros(geo.shape, dtype=np.int32)
     finish: dict[int, set[str]] = {}
@@ -144,9 +149,7 @@ def test_every_room_gets_a_floor_finish_of_its_own_drawn_whatever_its_category()
         for room in w.rooms:
             rows, cols = np.nonzero(w.room_labels == room.id)
             x, y = (float(v) for v in w.geometry.cell_to_world(rows[0], cols[0]))
-            for pos, size, mat in re.findall(
-                r'<geom type="box" pos="([^"]*)" size="([^"]*)" material="(floor_\d+)"/>', xml
-            ):
+            for pos, size, mat in _floor_boxes(xml):
                 px, py, _ = (float(v) for v in pos.split())
                 hx, hy, _ = (float(v) for v in size.split())
                 if abs(px - x) <= hx and abs(py - y) <= hy:
