@@ -30,7 +30,9 @@ class RoomSegmentationParams:
     hierarchy merge). threshold_step_m: spacing of the distance thresholds tried.
     min_threshold_m: the smallest threshold; below about half a door width every door closes.
     split_min_core_m2: a blob only splits into children when at least two of them have this
-    core area, which keeps furniture and wall noise from cutting rooms into pieces.
+    core area, which keeps furniture and wall noise from cutting rooms into pieces; 1.75 m²
+    still lets a 2.0 m × 2.4 m washroom behind a 0.8 m door split from its corridor (2.0 m²
+    merged it, and Freiburg79's shelved rooms with it, in the mission's maps).
     max_clutter_area_m2: obstacle blobs (8-connected) smaller than this that do not touch
     the map border are furniture, not walls: they are ignored by the distance transform (but
     stay unlabelled), so that a furnished room still has a core of its own.
@@ -41,7 +43,7 @@ class RoomSegmentationParams:
     threshold_step_m: float = 0.05
     min_threshold_m: float = 0.25
     max_threshold_m: float = 3.0
-    split_min_core_m2: float = 2.0
+    split_min_core_m2: float = 1.75
     max_clutter_area_m2: float = 1.0
     min_segment_area_m2: float = 0.5
 

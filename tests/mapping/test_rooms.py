@@ -36,6 +36,19 @@ def test_two_rooms_split_at_the_door() -> None:
     assert labels[50, 30] != labels[50, 150]
 
 
+def test_small_room_off_a_corridor_is_its_own_room() -> None:
+    # A 2 m x 10 m corridor and, behind a 0.1 m wall and a 0.8 m door, a 2.0 m x 2.4 m
+    # washroom: its core beyond the door's half width is under 2 m², yet it is a room.
+    free = np.zeros((160, 240), bool)
+    free[20:60, 20:220] = True
+    free[62:110, 100:140] = True
+    free[60:62, 112:128] = True
+    labels = segment_rooms(free, 0.05)
+    assert labels[86, 120] != labels[40, 120]
+    assert len(np.unique(labels[20:60, 20:220])) <= 2  # the door's cells may join the room
+    assert len(np.unique(labels[25:55, 25:215])) == 1
+
+
 def test_score_by_hand() -> None:
     gt = np.zeros((30, 30), np.int32)
     gt[:, :20] = 1
