@@ -118,12 +118,12 @@ def save_map(
     pixels = map_image(m)
     h, w = pixels.shape
     pgm = path.with_suffix(".pgm")
-    _write_atomic(pgm, f"P5\n{w} {h}\n255\n".encode("ascii") + pixels.tobytes())
+    write_atomic(pgm, f"P5\n{w} {h}\n255\n".encode("ascii") + pixels.tobytes())
     if preview_png:
         ok, png = cv2.imencode(".png", pixels)
         if not ok:
             raise MapFileError(f"PNG encoding of the {w}x{h} preview failed")
-        _write_atomic(path.with_suffix(".png"), png.tobytes())
+        write_atomic(path.with_suffix(".png"), png.tobytes())
     g = m.geometry
     doc = {
         "image": pgm.name,
@@ -134,7 +134,7 @@ def save_map(
         "occupied_thresh": float(m.occupied_thresh),
         "free_thresh": float(m.free_thresh),
     }
-    _write_atomic(path, yaml.safe_dump(doc, sort_keys=False).encode("utf-8"))
+    write_atomic(path, yaml.safe_dump(doc, sort_keys=False).encode("utf-8"))
     return path
 
 
@@ -259,7 +259,9 @@ def _read_pgm(path: Path) -> np.ndarray:
     return pixels.copy()
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write `data` to `path` via a temporary file beside it and a rename: a reader (or a
+    crash) sees the old file or the new one, never part of one."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:

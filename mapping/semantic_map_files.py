@@ -19,6 +19,7 @@ from matplotlib.patches import Patch
 
 from mapping.errors import MapFileError
 from mapping.geometry import GridGeometry, Pose2D
+from mapping.map_files import write_atomic
 from mapping.rooms import room_bboxes_m
 from mapping.semantic import PlaceObservation, RoomBelief, room_label
 from perception.categories import CATEGORIES, display_name
@@ -110,12 +111,17 @@ def _rgb01(rgb: tuple[int, int, int]) -> tuple[float, float, float]:
 
 
 def save_semantic_map_png(path: str | os.PathLike[str], image_rgb: np.ndarray) -> Path:
-    """Write an RGB picture from render_semantic_map as PNG."""
+    """Write an RGB picture from render_semantic_map as PNG (atomically: write_atomic)."""
     import cv2
 
     out = Path(path)
-    if not cv2.imwrite(str(out), np.ascontiguousarray(image_rgb[..., ::-1])):
-        raise MapFileError(f"{out}: could not write the semantic map PNG")
+    ok, png = cv2.imencode(".png", np.ascontiguousarray(image_rgb[..., ::-1]))
+    if not ok:
+        raise MapFileError(f"{out}: could not encode the semantic map PNG")
+    try:
+        write_atomic(out, png.tobytes())
+    except OSError as err:
+        raise MapFileError(f"{out}: could not write the semantic map PNG ({err})") from err
     return out
 
 
@@ -159,10 +165,10 @@ def semantic_map_document(
 
 
 def save_semantic_map_json(path: str | os.PathLike[str], document: dict[str, Any]) -> Path:
-    """Write a document from semantic_map_document."""
+    """Write a document from semantic_map_document (atomically: write_atomic)."""
     out = Path(path)
     try:
-        out.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+        write_atomic(out, (json.dumps(document, indent=1) + "\n").encode("utf-8"))
     except OSError as err:
         raise MapFileError(f"{out}: could not write the semantic map JSON ({err})") from err
     return out

@@ -71,3 +71,25 @@ def test_broken_json_is_refused(tmp_path: Path) -> None:
     bad.write_text(json.dumps({"schema": "other"}))
     with pytest.raises(MapFileError, match="schema"):
         load_semantic_map_json(bad)
+
+
+def test_a_failed_write_keeps_the_previous_files(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rooms, free, occ, beliefs = _scene()
+    png, doc_path = tmp_path / "semantic_map.png", tmp_path / "semantic_map.json"
+    first = render_semantic_map(free, occ, GEO, rooms, beliefs)
+    save_semantic_map_png(png, first)
+    save_semantic_map_json(doc_path, semantic_map_document(GEO, rooms, beliefs))
+    before = png.read_bytes(), doc_path.read_bytes()
+
+    def disk_full(src: object, dst: object) -> None:
+        raise OSError("No space left on device")
+
+    monkeypatch.setattr("mapping.map_files.os.replace", disk_full)
+    with pytest.raises(MapFileError, match="semantic_map.png.*No space left"):
+        save_semantic_map_png(png, np.zeros_like(first))
+    with pytest.raises(MapFileError, match="semantic_map.json.*No space left"):
+        save_semantic_map_json(doc_path, semantic_map_document(GEO, rooms, {}))
+    assert (png.read_bytes(), doc_path.read_bytes()) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["semantic_map.json", "semantic_map.png"]
