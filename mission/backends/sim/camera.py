@@ -9,6 +9,11 @@ every frame those wholly outside the horizontal field of view (a level camera's 
 depends only on the bearing), and depth-only frames for sensing (`render_depth`) also those
 wholly above the camera and the height that must stay exact (a sight line from the camera to
 a lower point stays below both) and those wholly beyond the depth range.
+
+Depth-only frames are also drawn flat (MuJoCo's segmentation pass: no lighting, textures,
+skybox or reflections), which only the colour buffer shows, and without the transparent
+geoms, which the lit pass draws without writing depth: the depth is the same, at about 60 %
+of the time.
 """
 
 from __future__ import annotations
@@ -157,6 +162,11 @@ class RgbdCamera:
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
         self._con.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self._scene = mujoco.MjvScene(model, maxgeom=model.ngeom + 100)
+        flag = mujoco.mjtRndFlag
+        self._flat = {flag.mjRND_SEGMENT: 1, flag.mjRND_SKYBOX: 0, flag.mjRND_REFLECTION: 0}
+        matid = model.geom_matid
+        alpha = np.where(matid >= 0, model.mat_rgba[np.maximum(matid, 0), 3], model.geom_rgba[:, 3])
+        self._transparent = alpha < 1.0
         self._option = mujoco.MjvOption()
         self._perturb = mujoco.MjvPerturb()
         self._cam = mujoco.MjvCamera()
@@ -237,13 +247,21 @@ class RgbdCamera:
     def render_depth(self, stamp_s: float = 0.0) -> DepthFrame:
         """A depth-only frame at the current pose, stamped `stamp_s` [s], drawn without the
         geoms that cannot change it (module docstring)."""
+        hidden = self._transparent.copy()
         if self._cull:
             cam_xy = self._data.cam_xpos[self._cam_id, :2]
             dist = np.hypot(*(self._centre_xy - cam_xy).T) - self._reach_m
             far = self._static & (dist > self._cull_range_m)
-            self._draw(self._high | far | self._out_of_view())
-        else:
-            self._draw()
+            hidden |= self._high | far | self._out_of_view()
+        flags = self._scene.flags
+        lit = {f: int(flags[f]) for f in self._flat}
+        for f, value in self._flat.items():
+            flags[f] = value
+        try:
+            self._draw(hidden)
+        finally:
+            for f, value in lit.items():
+                flags[f] = value
         self._mujoco.mjr_readPixels(None, self._zbuf, self._rect, self._con)
         return DepthFrame(
             self._depth(), self.intrinsics, self.mount, float(stamp_s), self.exact_below_m

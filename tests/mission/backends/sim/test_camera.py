@@ -198,6 +198,23 @@ def test_osmesa_takes_over_when_egl_cannot_start() -> None:
     assert done.stdout.strip() == "osmesa"
 
 
+def test_depth_frames_see_through_glass_and_leave_the_views_lit() -> None:
+    # A glass pane 1 m ahead, the wall 3 m ahead: the lit render writes no depth for the
+    # transparent pane, and the flat depth-only pass must read the same.
+    pane = Primitive("box", (4.0, 2.0, 0.6), (0.01, 0.8, 0.5), 0.0, "glass", "pane")
+    world = box_world(furniture=(pane,), seed=3)
+    with RgbdCamera(load_model(build_scene(world)), cull=False) as cam:
+        cam.set_pose(Pose2D(3.0, 2.0, 0.0))
+        before = cam.render()
+        depth = cam.render_depth().depth_m
+        after = cam.render()
+    np.testing.assert_array_equal(depth, before.depth_m)
+    h, w = depth.shape
+    assert depth[h // 2, w // 2] == pytest.approx(3.0, abs=0.02)
+    np.testing.assert_array_equal(after.rgb, before.rgb)  # the views stay lit and textured
+    assert len(np.unique(before.rgb.reshape(-1, 3), axis=0)) > 50
+
+
 def test_culled_frames_equal_the_full_render() -> None:
     # The default building: geoms out of view are left out of every frame, and shelves,
     # tables and wall decor above 0.55 m and rooms beyond the range out of depth frames; the
