@@ -13,6 +13,41 @@ from mapping.map_files import MapFile
 from mapping.occupancy import OccupancyGrid
 
 
+class ExploredFraction:
+    """`explored_fraction` against one ground truth, for grid after grid: where each truth
+    cell falls in the map is worked out once per map geometry (a growing grid keeps its
+    geometry between growths), so a measurement costs one lookup per truth cell.
+
+    truth_free_mask: (H, W) bool on `truth_geometry` (row 0 at the smallest y), True where
+    the space is free and reachable.
+    """
+
+    def __init__(self, truth_free_mask: np.ndarray, truth_geometry: GridGeometry) -> None:
+        truth = np.asarray(truth_free_mask)
+        if truth.dtype != np.bool_ or truth.shape != truth_geometry.shape:
+            raise GridError(
+                f"truth mask must be bool of shape {truth_geometry.shape}, "
+                f"got {truth.dtype} {truth.shape}"
+            )
+        rows, cols = np.nonzero(truth)
+        if rows.size == 0:
+            raise GridError("ground truth has no free cells: the explored fraction is undefined")
+        self._centres = truth_geometry.cell_to_world(rows, cols)
+        self._geometry: GridGeometry | None = None
+        self._flat = np.zeros(0, dtype=np.int64)
+
+    def __call__(self, grid: OccupancyGrid | MapFile) -> float:
+        """Fraction in [0, 1] of the truth's free cells that `grid` knows as free."""
+        g = grid.geometry
+        if g != self._geometry:
+            cells = g.world_to_cell(self._centres[:, 0], self._centres[:, 1])
+            inside = g.contains(cells[:, 0], cells[:, 1])
+            self._flat = cells[inside, 0] * g.width + cells[inside, 1]
+            self._geometry = g
+        free = grid.free_mask().ravel()
+        return float(np.count_nonzero(free[self._flat]) / self._centres.shape[0])
+
+
 def explored_fraction(
     grid: OccupancyGrid | MapFile, truth_free_mask: np.ndarray, truth_geometry: GridGeometry
 ) -> float:
@@ -23,23 +58,7 @@ def explored_fraction(
     containing its centre is in `grid.free_mask()`; truth cells outside the map's extent count
     as unexplored, so the two grids may differ in extent and resolution.
     """
-    truth = np.asarray(truth_free_mask)
-    if truth.dtype != np.bool_ or truth.shape != truth_geometry.shape:
-        raise GridError(
-            f"truth mask must be bool of shape {truth_geometry.shape}, "
-            f"got {truth.dtype} {truth.shape}"
-        )
-    rows, cols = np.nonzero(truth)
-    if rows.size == 0:
-        raise GridError("ground truth has no free cells: the explored fraction is undefined")
-    centres = truth_geometry.cell_to_world(rows, cols)
-    g = grid.geometry
-    cells = g.world_to_cell(centres[:, 0], centres[:, 1])
-    inside = g.contains(cells[:, 0], cells[:, 1])
-    free = grid.free_mask()
-    explored = np.zeros(rows.size, dtype=bool)
-    explored[inside] = free[cells[inside, 0], cells[inside, 1]]
-    return float(np.count_nonzero(explored) / rows.size)
+    return ExploredFraction(truth_free_mask, truth_geometry)(grid)
 
 
 def semantic_accuracy(

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from mapping.metrics import explored_fraction, semantic_accuracy
+from mapping.metrics import ExploredFraction, explored_fraction, semantic_accuracy
 from mapping.occupancy import OccupancyGrid
 from mapping.semantic_map import SemanticMap
 from mission.backends.sim.world import World
@@ -21,11 +21,16 @@ class CoverageTrace:
     times_s: list[float] = field(default_factory=list)
     coverage: list[float] = field(default_factory=list)
     path_m: list[float] = field(default_factory=list)
+    _measures: dict[str, ExploredFraction] = field(default_factory=dict, repr=False)
 
     def add(self, time_s: float, grid: OccupancyGrid, world: World, path_m: float) -> float:
         """Measure the grid against the world's reachable free space at `time_s`, when the
         robot has driven `path_m` [m]."""
-        value = explored_fraction(grid, world.reachable_free, world.geometry)
+        measure = self._measures.get(world.name)
+        if measure is None:
+            measure = ExploredFraction(world.reachable_free, world.geometry)
+            self._measures[world.name] = measure
+        value = measure(grid)
         self.times_s.append(time_s)
         self.coverage.append(value)
         self.path_m.append(path_m)

@@ -10,7 +10,7 @@ import pytest
 from mapping.errors import GridError
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.map_files import MapFile
-from mapping.metrics import explored_fraction
+from mapping.metrics import ExploredFraction, explored_fraction
 from mapping.occupancy import OccupancyGrid
 from perception.sensors import LaserScan
 
@@ -49,6 +49,23 @@ def test_an_occupancy_grid_after_a_scan() -> None:
     xy = truth_geometry.cell_to_world(*np.indices(truth_geometry.shape))
     truth = np.hypot(xy[..., 0], xy[..., 1]) < 2.0
     assert explored_fraction(grid, truth, truth_geometry) == pytest.approx(0.25, abs=0.02)
+
+
+def test_one_measure_follows_a_grid_as_it_grows() -> None:
+    truth_geometry = GridGeometry(0.02, -4.0, -2.0, 400, 200)
+    xy = truth_geometry.cell_to_world(*np.indices(truth_geometry.shape))
+    truth = np.hypot(xy[..., 0], xy[..., 1]) < 2.0
+    measure = ExploredFraction(truth, truth_geometry)
+    grid = OccupancyGrid.growing(0.05)
+    scan = LaserScan(-math.pi, math.pi, math.pi / 360, 0.0, 1.0, np.full(720, np.inf, np.float32))
+    seen, geometries = [], set()
+    for x in (0.0, -1.5, -3.0, -4.5):  # scans further west grow the grid: new geometries
+        grid.update(scan, Pose2D(x, 0.0, 0.0))
+        geometries.add(grid.geometry)
+        seen.append(measure(grid))
+        assert seen[-1] == explored_fraction(grid, truth, truth_geometry)
+    assert len(geometries) >= 2
+    assert seen == sorted(seen) and seen[0] < seen[-1]
 
 
 def test_bad_truth_raises() -> None:
