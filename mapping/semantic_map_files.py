@@ -55,19 +55,18 @@ def render_semantic_map(
     none); when given it colours the cells (doorway zones included) instead of each room's
     belief label.
     """
-    base = np.full((*geometry.shape, 3), 170, dtype=np.float64)
-    base[free] = 255.0
     if categories is None:
+        categories = np.full(geometry.shape, -1, dtype=np.int16)
         for rid, belief in beliefs.items():
-            colour = np.asarray(CATEGORY_COLOURS[belief.label], dtype=np.float64)
-            cells = (rooms == rid) & free
-            base[cells] = 0.45 * base[cells] + 0.55 * colour
-    else:
-        for k, name in enumerate(CATEGORIES):
-            cells = (categories == k) & free
-            colour = np.asarray(CATEGORY_COLOURS[name], dtype=np.float64)
-            base[cells] = 0.45 * base[cells] + 0.55 * colour
-    base[occupied] = 0.0
+            categories[rooms == rid] = CATEGORIES.index(belief.label)
+    # Free cells: white tinted 55 % towards their category's colour (index 0: no category).
+    tints = [(255.0, 255.0, 255.0)] + [
+        tuple(0.45 * 255.0 + 0.55 * v for v in CATEGORY_COLOURS[name]) for name in CATEGORIES
+    ]
+    lut = np.array(tints).astype(np.uint8)
+    base = np.full((*geometry.shape, 3), 170, dtype=np.uint8)
+    base[free] = lut[np.clip(categories[free].astype(np.int64) + 1, 0, len(CATEGORIES))]
+    base[occupied] = 0
     x0, y0 = geometry.origin_x_m, geometry.origin_y_m
     extent = (
         x0,
@@ -79,7 +78,7 @@ def render_semantic_map(
     fig = Figure(figsize=(9.0, max(3.0, 9.0 * aspect * 0.8)), dpi=dpi)
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_axes((0.06, 0.08, 0.68, 0.86))
-    ax.imshow(base.astype(np.uint8), origin="lower", extent=extent, interpolation="nearest")
+    ax.imshow(base, origin="lower", extent=extent, interpolation="nearest")
     if path_xy_m is not None and len(path_xy_m) > 1:
         p = np.asarray(path_xy_m, dtype=np.float64)
         ax.plot(p[:, 0], p[:, 1], "-", color="crimson", lw=1.2, label="robot path")
