@@ -1,6 +1,6 @@
 """The mission against its targets and its peers, on the same worlds and seeds.
 
-    python -m bench.mission [--worlds default,floorplan:...] [--max-sim-time 3600]
+    python -m bench.mission [--worlds default,floorplan:...] [--max-sim-time 7200]
                             [--strategies utility,nearest,explore_lite] [--out DIR]
 
 For every world and strategy it runs `semantic-explorer run`'s mission and prints a Markdown
@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--worlds", default=",".join(WORLDS))
     ap.add_argument("--strategies", default="utility,nearest,explore_lite")
-    ap.add_argument("--max-sim-time", type=float, default=3600.0)
+    ap.add_argument("--max-sim-time", type=float, default=7200.0)
     ap.add_argument("--out", default="out/bench_mission")
     args = ap.parse_args(argv)
     out = Path(args.out)

@@ -41,6 +41,9 @@ class FrontierParams:
     space, so they make no frontier and add no gain (every strategy sees the same frontiers).
     min_gain_m2 [m²]: the utility strategy drops frontiers whose sweep would reveal less (the
     floor of a desk's footprint: not worth a trip and a 360° sweep).
+    min_gain_per_m [m² per m]: ... and asks this much more gain for every metre of path, so
+    that a leftover of a few square metres across the building (the tail of a mission, where
+    trips of 20–50 m each revealed 1.5–3 m² on office_a) is not worth the trip either.
     """
 
     min_size_m: float = 0.75
@@ -51,10 +54,11 @@ class FrontierParams:
     gain_scale: float = 1.0
     min_unknown_area_m2: float = 1.0
     min_gain_m2: float = 1.5
+    min_gain_per_m: float = 0.1
 
     def __post_init__(self) -> None:
         names = ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda")
-        for name in (*names, "min_unknown_area_m2", "min_gain_m2"):
+        for name in (*names, "min_unknown_area_m2", "min_gain_m2", "min_gain_per_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"frontier parameter {name} {value} must be finite and ≥ 0")
@@ -280,7 +284,7 @@ def score_frontiers(
 
     path_cost_m: (H, W) float64 from astar.cost_to_go (one wavefront costs every goal).
     Frontiers whose goal has an infinite path cost are left out, and for `utility` those
-    whose gain is under params.min_gain_m2.
+    whose gain is under params.min_gain_m2 + params.min_gain_per_m · path cost.
     """
     if strategy not in STRATEGIES:
         raise MappingError(f"unknown frontier strategy {strategy!r}; expected one of {STRATEGIES}")
@@ -293,7 +297,7 @@ def score_frontiers(
             continue
         if strategy == "utility":
             gain = information_gain_m2(f.goal_xy_m, unknown, occupied, geometry, p.sensor_range_m)
-            if gain < p.min_gain_m2:
+            if gain < p.min_gain_m2 + p.min_gain_per_m * cost:
                 continue
             score = gain - p.utility_lambda * cost
         elif strategy == "nearest":

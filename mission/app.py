@@ -34,7 +34,8 @@ class SimMission:
     params: TreeParams = TreeParams()
     dt_s: float = 0.2
     """Tree tick period [s] of simulated time: 5 Hz, sensing on every tick (6 cm at 0.3 m/s)."""
-    max_sim_time_s: float = 3600.0
+    max_sim_time_s: float = 7200.0
+    """Limit [s] of simulated time: two hours, as office_a (about 50 m × 30 m) needs 5100 s."""
     coverage_every_s: float = 5.0
     runtime: str = "onnx"
 

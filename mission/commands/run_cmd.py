@@ -48,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="frontier strategy (default: utility)",
     )
     run.add_argument(
-        "--max-sim-time", type=float, help="limit [s] of simulated time (default: 3600)"
+        "--max-sim-time", type=float, help="limit [s] of simulated time (default: 7200)"
     )
     run.add_argument(
         "--dt", type=float, help="tree tick period [s] of simulated time (default: 0.2)"

@@ -154,6 +154,26 @@ def test_utility_drops_frontiers_with_too_little_to_see() -> None:
     assert len(score_frontiers(fr, "nearest", robot, wave, unk, occ, geo, params)) == 2
 
 
+def test_utility_asks_more_gain_of_a_farther_frontier() -> None:
+    free, occ, unk, geo = _corridor_world()
+    cm = build_costmap(occ, unk, geo)
+    robot = (2.5, 1.5)  # near the west end, 3 m from the east end
+    wave = cost_to_go(cm, robot)
+    fr = find_frontiers(free, unk, cm, np.isfinite(wave))
+    flat = FrontierParams(min_gain_m2=0.0, min_gain_per_m=0.0)
+    near, far = sorted(
+        score_frontiers(fr, "utility", robot, wave, unk, occ, geo, flat),
+        key=lambda s: s.path_cost_m,
+    )
+    assert near.gain_m2 / near.path_cost_m > far.gain_m2 / far.path_cost_m
+    rate = (near.gain_m2 / near.path_cost_m + far.gain_m2 / far.path_cost_m) / 2
+    params = FrontierParams(min_gain_m2=0.0, min_gain_per_m=rate)
+    kept = score_frontiers(fr, "utility", robot, wave, unk, occ, geo, params)
+    assert [s.frontier.goal_xy_m for s in kept] == [near.frontier.goal_xy_m]
+    with pytest.raises(MappingError, match="min_gain_per_m -1"):
+        FrontierParams(min_gain_per_m=-1)
+
+
 def _scored(x: float, score: float) -> ScoredFrontier:
     f = Frontier(np.zeros((1, 2), np.int64), (x, 0.0), (0, 0), (x, 0.0), 1.0)
     return ScoredFrontier(f, path_cost_m=1.0, gain_m2=0.0, score=score)
