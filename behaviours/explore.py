@@ -30,7 +30,8 @@ class SelectFrontier(RobotBehaviour):
     observed, never chosen again), EXPLORE_GOAL (for hysteresis); writes EXPLORE_GOAL
     (ScoredFrontier or None) and EXPLORE_EXHAUSTED ("" while frontiers remain, else
     "no_frontiers" or "all_blacklisted"). SUCCESS with a goal, FAILURE when none is left.
-    Instant (one tick).
+    Instant (one tick). After a FAILURE it fails again at once, leaving the blackboard as it
+    is, until params.reselect_after_s have passed on the backend clock.
     """
 
     def __init__(self, name: str = "Select frontier", params: ExplorationParams | None = None):
@@ -41,8 +42,13 @@ class SelectFrontier(RobotBehaviour):
             self.bb.register_key(key=key, access=Access.READ)
         for key in (keys.EXPLORE_GOAL, keys.EXPLORE_EXHAUSTED):
             self.bb.register_key(key=key, access=Access.WRITE)
+        self._failed_at_s: float | None = None
 
     def update(self) -> Status:
+        now = self.robot.clock.now_s()
+        if self._failed_at_s is not None and now - self._failed_at_s < self.params.reselect_after_s:
+            return Status.FAILURE  # the feedback and the blackboard still say why
+        self._failed_at_s = None
         grid = self.bb.get(keys.MAP_OCCUPANCY)
         pose = self.bb.get(keys.ROBOT_POSE)
         previous = self.bb.get(keys.EXPLORE_GOAL) if self.bb.exists(keys.EXPLORE_GOAL) else None
@@ -54,7 +60,7 @@ class SelectFrontier(RobotBehaviour):
                 grid,
                 pose,
                 _blacklist(self.bb),
-                self.robot.clock.now_s(),
+                now,
                 self.params,
                 current_xy,
                 visited,
@@ -70,6 +76,7 @@ class SelectFrontier(RobotBehaviour):
             self.bb.set(keys.EXPLORE_GOAL, None)
             self.bb.set(keys.EXPLORE_EXHAUSTED, reason)
             self.feedback_message = str(err)
+            self._failed_at_s = now
             return Status.FAILURE
         chosen = choice.chosen
         self.bb.set(keys.EXPLORE_GOAL, chosen)

@@ -49,6 +49,7 @@ _CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "mission.runtime": (lambda v: v in ("onnx", "torch"), "must be 'onnx' or 'torch'"),
     "exploration.strategy": (lambda v: v in STRATEGIES, f"must be one of {STRATEGIES}"),
     "exploration.visited_radius_m": (_non_negative, "must be ≥ 0"),
+    "exploration.reselect_after_s": (_non_negative, "must be ≥ 0"),
     "exploration.hysteresis.margin": (_non_negative, "must be ≥ 0"),
     "exploration.hysteresis.match_radius_m": (_non_negative, "must be ≥ 0"),
     "rotation.max_angular_radps": (_positive, "must be > 0"),

@@ -90,3 +90,21 @@ def test_a_closed_room_has_no_frontier_and_an_unreachable_goal_fails_planning() 
     bb.set(keys.MISSION_START, Pose2D(8.0, 1.5, 0.0))  # outside the room: no path
     home.tick_once()
     assert home.status == Status.FAILURE and "(8.00, 1.50)" in home.feedback_message
+
+
+def test_after_finding_no_frontier_the_selection_waits_before_looking_again() -> None:
+    robot = FakeRobot(Pose2D(1.0, 1.5, 0.0))
+    bb = _board(_grid(open_east=False), robot.pose)
+    select = SelectFrontier()  # reselect_after_s 5 s
+    select.setup(robot=robot.ports())
+    select.tick_once()
+    assert select.status == Status.FAILURE
+    why = select.feedback_message
+    bb.set(keys.MAP_OCCUPANCY, _grid(open_east=True))  # a gap appears in the east wall
+    robot.advance(4.0)
+    select.tick_once()
+    assert select.status == Status.FAILURE and select.feedback_message == why
+    robot.advance(1.5)
+    select.tick_once()
+    assert select.status == Status.SUCCESS
+    assert bb.get(keys.EXPLORE_GOAL).frontier.goal_xy_m[0] > 4.0
