@@ -31,12 +31,20 @@ class SelectFrontier(RobotBehaviour):
     (ScoredFrontier or None) and EXPLORE_EXHAUSTED ("" while frontiers remain, else
     "no_frontiers" or "all_blacklisted"). SUCCESS with a goal, FAILURE when none is left.
     Instant (one tick). After a FAILURE it fails again at once, leaving the blackboard as it
-    is, until params.reselect_after_s have passed on the backend clock.
+    is, until `reselect_after_s` [s] have passed on the backend clock: the tree asks on every
+    tick while it returns to the start, a selection is a pass over the whole map (0.4 s on
+    office_a's), and the map changes little in a few seconds.
     """
 
-    def __init__(self, name: str = "Select frontier", params: ExplorationParams | None = None):
+    def __init__(
+        self,
+        name: str = "Select frontier",
+        params: ExplorationParams | None = None,
+        reselect_after_s: float = 5.0,
+    ):
         super().__init__(name)
         self.params = params or ExplorationParams()
+        self.reselect_after_s = reselect_after_s
         self.bb = self.attach_blackboard_client(name=name)
         for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, keys.EXPLORE_BLACKLIST, keys.MAP_SEMANTIC):
             self.bb.register_key(key=key, access=Access.READ)
@@ -46,7 +54,7 @@ class SelectFrontier(RobotBehaviour):
 
     def update(self) -> Status:
         now = self.robot.clock.now_s()
-        if self._failed_at_s is not None and now - self._failed_at_s < self.params.reselect_after_s:
+        if self._failed_at_s is not None and now - self._failed_at_s < self.reselect_after_s:
             return Status.FAILURE  # the feedback and the blackboard still say why
         self._failed_at_s = None
         grid = self.bb.get(keys.MAP_OCCUPANCY)

@@ -34,15 +34,10 @@ class ExplorationParams:
 
     visited_radius_m [m]: a frontier goal this close to a place already observed is not
     chosen again — the 360° sweep there has seen all it can, and going back would repeat it.
-    reselect_after_s [s, backend clock]: after a selection found no frontier, the next one
-    waits this long. The tree asks again on every tick while it returns to the start, and a
-    selection is a pass over the whole map (0.4 s on office_a's), where the map changes
-    little in a few seconds.
     """
 
     strategy: str = "utility"
     visited_radius_m: float = 0.75
-    reselect_after_s: float = 5.0
     costmap: CostmapParams = field(default_factory=CostmapParams)
     frontiers: FrontierParams = field(default_factory=FrontierParams)
     hysteresis: Hysteresis = field(default_factory=Hysteresis)

@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -35,6 +36,12 @@ CATEGORY_COLOURS: dict[str, tuple[int, int, int]] = {
     "water_room": (120, 94, 240),
 }
 """RGB per category (Okabe–Ito palette plus one violet), used by the PNG and its legend."""
+_TINTS = np.array(
+    [(255.0, 255.0, 255.0)]
+    + [tuple(0.45 * 255.0 + 0.55 * v for v in CATEGORY_COLOURS[c]) for c in CATEGORIES]
+).astype(np.uint8)
+"""Colour of a free cell per painted category index + 1 (0: none): white tinted 55 % towards
+the category's colour."""
 SCHEMA = "semantic-explorer/semantic-map/1"
 
 
@@ -59,13 +66,8 @@ def render_semantic_map(
         categories = np.full(geometry.shape, -1, dtype=np.int16)
         for rid, belief in beliefs.items():
             categories[rooms == rid] = CATEGORIES.index(belief.label)
-    # Free cells: white tinted 55 % towards their category's colour (index 0: no category).
-    tints = [(255.0, 255.0, 255.0)] + [
-        tuple(0.45 * 255.0 + 0.55 * v for v in CATEGORY_COLOURS[name]) for name in CATEGORIES
-    ]
-    lut = np.array(tints).astype(np.uint8)
     base = np.full((*geometry.shape, 3), 170, dtype=np.uint8)
-    base[free] = lut[np.clip(categories[free].astype(np.int64) + 1, 0, len(CATEGORIES))]
+    base[free] = _TINTS[np.clip(categories[free].astype(np.int64) + 1, 0, len(CATEGORIES))]
     base[occupied] = 0
     x0, y0 = geometry.origin_x_m, geometry.origin_y_m
     extent = (
@@ -111,8 +113,6 @@ def _rgb01(rgb: tuple[int, int, int]) -> tuple[float, float, float]:
 
 def save_semantic_map_png(path: str | os.PathLike[str], image_rgb: np.ndarray) -> Path:
     """Write an RGB picture from render_semantic_map as PNG (atomically: write_atomic)."""
-    import cv2
-
     out = Path(path)
     ok, png = cv2.imencode(".png", np.ascontiguousarray(image_rgb[..., ::-1]))
     if not ok:

@@ -49,7 +49,6 @@ _CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "mission.runtime": (lambda v: v in ("onnx", "torch"), "must be 'onnx' or 'torch'"),
     "exploration.strategy": (lambda v: v in STRATEGIES, f"must be one of {STRATEGIES}"),
     "exploration.visited_radius_m": (_non_negative, "must be ≥ 0"),
-    "exploration.reselect_after_s": (_non_negative, "must be ≥ 0"),
     "exploration.hysteresis.margin": (_non_negative, "must be ≥ 0"),
     "exploration.hysteresis.match_radius_m": (_non_negative, "must be ≥ 0"),
     "rotation.max_angular_radps": (_positive, "must be > 0"),
@@ -63,6 +62,7 @@ _CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "tree.floor_near_m": (_positive, "must be > 0"),
     "tree.laser_band_m": (lambda v: 0 <= v[0] < v[1], "must be [low, high] with 0 ≤ low < high"),
     "tree.settle_s": (_non_negative, "must be ≥ 0"),
+    "tree.reselect_after_s": (_non_negative, "must be ≥ 0"),
     "tree.stitch_mode": (lambda v: v in ("orb", "known"), "must be 'orb' or 'known'"),
 }
 

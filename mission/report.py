@@ -16,21 +16,19 @@ from mission.backends.sim.world import World
 
 @dataclass
 class CoverageTrace:
-    """Explored fraction of the reachable free space over simulated time."""
+    """Explored fraction of one world's reachable free space over simulated time."""
 
     times_s: list[float] = field(default_factory=list)
     coverage: list[float] = field(default_factory=list)
     path_m: list[float] = field(default_factory=list)
-    _measures: dict[str, ExploredFraction] = field(default_factory=dict, repr=False)
+    _measure: ExploredFraction | None = field(default=None, repr=False)
 
     def add(self, time_s: float, grid: OccupancyGrid, world: World, path_m: float) -> float:
         """Measure the grid against the world's reachable free space at `time_s`, when the
         robot has driven `path_m` [m]."""
-        measure = self._measures.get(world.name)
-        if measure is None:
-            measure = ExploredFraction(world.reachable_free, world.geometry)
-            self._measures[world.name] = measure
-        value = measure(grid)
+        if self._measure is None:
+            self._measure = ExploredFraction(world.reachable_free, world.geometry)
+        value = self._measure(grid)
         self.times_s.append(time_s)
         self.coverage.append(value)
         self.path_m.append(path_m)

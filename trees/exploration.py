@@ -81,6 +81,7 @@ class TreeParams:
     laser_band_m: tuple[float, float] = LASER_BAND_M
     occupancy: OccupancyParams = MISSION_OCCUPANCY
     settle_s: float = 0.2
+    reselect_after_s: float = 5.0
     stitch_mode: str = "orb"
 
 
@@ -137,7 +138,7 @@ def create_explore_one_place(params: TreeParams) -> py_trees.behaviour.Behaviour
         "Explore one place",
         memory=True,
         children=[
-            SelectFrontier(params=params.exploration),
+            SelectFrontier(params=params.exploration, reselect_after_s=params.reselect_after_s),
             plan,
             drive,
             GoalReached(),

@@ -519,9 +519,8 @@ def build_scene(
 
     Wall, floor and light palettes are picked by `world.seed` (a floor finish per room);
     furniture materials come from `materials.FURNITURE_MATERIALS` (WorldSpecError naming an
-    unknown one). The camera's
-    fovy gives 58° horizontally at 4:3 and the camera sits at `DEFAULT_MOUNT`;
-    `camera.RgbdCamera` sets both per image size and mount.
+    unknown one). The camera's fovy gives 58° horizontally at 4:3 and the camera sits at
+    `DEFAULT_MOUNT`; `camera.RgbdCamera` sets both per image size and mount.
     """
     rng = np.random.default_rng([world.seed, 0x5CE7E])
     geo = world.geometry
