@@ -50,6 +50,10 @@ NEAR_M = 0.05
 """Near clipping distance [m]: closer than any obstacle can be to the camera."""
 FAR_M = 100.0
 """Far clipping distance [m]: beyond the longest view inside a building."""
+FLOOR_GRID_M = 1.0
+"""Spacing [m] of the quads MuJoCo draws the floor plane with (the plane's third size).
+Software GL pays per quad: at 0.1 m office_a's floor was 220 000 quads and a 160×120 sensing
+frame took 4 ms, at 1 m 1.5 ms. The lights are directional, so the views keep their pixels."""
 
 LIGHT_PALETTE: tuple[tuple[float, float, float], ...] = (
     (1.00, 0.95, 0.86),
@@ -546,7 +550,7 @@ def build_scene(
     mid_x, mid_y = geo.origin_x_m + size_x / 2.0, geo.origin_y_m + size_y / 2.0
     b.geom_xml.append(
         f'<geom name="floor" type="plane" pos="{_fmt(mid_x, mid_y, 0.0)}" '
-        f'size="{_fmt(size_x / 2.0 + 1.0, size_y / 2.0 + 1.0, 0.1)}" material="{floor_mat}"/>'
+        f'size="{_fmt(size_x / 2.0 + 1.0, size_y / 2.0 + 1.0, 1.0)}" material="{floor_mat}"/>'
     )
 
     heights = _ceiling_heights(world)

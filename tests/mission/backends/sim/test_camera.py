@@ -252,3 +252,34 @@ def test_culled_frames_equal_the_full_render() -> None:
                 z_now = laser.points_base(depth)[:, 2].reshape(depth.shape)
                 assert np.all((z[changed] > 0.55) | (reference.depth_m[changed] == 0))
                 assert np.all((z_now[changed] > 0.55) | (depth[changed] == 0))
+
+
+def test_the_coarse_floor_grid_draws_the_views_and_depth_of_a_fine_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The floor plane is drawn as quads FLOOR_GRID_M apart (far fewer than at 0.1 m, which
+    # software GL pays for); under directional lights the pictures must stay the same.
+    from mission.backends.sim import scene
+    from mission.backends.sim.worldspec import load_world
+
+    world = load_world("default")
+    coarse = load_model(build_scene(world))
+    plane = int(np.flatnonzero(coarse.geom_type == 0)[0])  # mjGEOM_PLANE
+    assert coarse.geom_size[plane, 2] == scene.FLOOR_GRID_M
+    monkeypatch.setattr(scene, "FLOOR_GRID_M", 0.1)
+    fine = load_model(build_scene(world))
+    rng = np.random.default_rng(8)
+    free = np.argwhere(world.reachable_free)
+    with RgbdCamera(coarse) as a, RgbdCamera(fine) as b:
+        for r, c in free[rng.choice(len(free), 10, replace=False)]:
+            x, y = world.geometry.cell_to_world(int(r), int(c))
+            pose = Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+            a.set_pose(pose)
+            b.set_pose(pose)
+            fa, fb = a.render(), b.render()
+            diff = np.abs(fa.rgb.astype(np.int16) - fb.rgb.astype(np.int16))
+            assert diff.max() <= 2 and np.mean(diff.max(axis=2) > 0) < 1e-3
+            np.testing.assert_allclose(fa.depth_m, fb.depth_m, atol=1e-5)
+            np.testing.assert_allclose(
+                a.render_depth().depth_m, b.render_depth().depth_m, atol=1e-5
+            )
