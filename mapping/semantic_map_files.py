@@ -14,9 +14,6 @@ from typing import Any
 
 import cv2
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
 from mapping.errors import MapFileError
 from mapping.geometry import GridGeometry, Pose2D
@@ -45,6 +42,16 @@ the category's colour."""
 SCHEMA = "semantic-explorer/semantic-map/1"
 
 
+MAP_PX = 1200
+"""Longer side [px] the map is scaled to (by a whole factor, up or down) in the picture."""
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
+_INK = (0, 0, 0)
+_PATH_RGB = (220, 20, 60)
+_MARGIN = (56, 28, 190, 44)
+"""Picture margins (left, top, right, bottom) [px]: tick labels left and below, the legend
+on the right."""
+
+
 def render_semantic_map(
     free: np.ndarray,
     occupied: np.ndarray,
@@ -52,7 +59,6 @@ def render_semantic_map(
     rooms: np.ndarray,
     beliefs: dict[int, RoomBelief],
     path_xy_m: np.ndarray | None = None,
-    dpi: int = 100,
     categories: np.ndarray | None = None,
 ) -> np.ndarray:
     """(h, w, 3) uint8 RGB picture of the semantic map, north up, axes in metres.
@@ -60,7 +66,7 @@ def render_semantic_map(
     free, occupied: (H, W) bool; rooms: (H, W) int room ids; path_xy_m: (N, 2) [m] or None.
     categories: (H, W) int painted category per cell (mapping.semantic.paint_categories, −1
     none); when given it colours the cells (doorway zones included) instead of each room's
-    belief label.
+    belief label. Drawn with OpenCV (a few ms; the mission redraws it after every place).
     """
     if categories is None:
         categories = np.full(geometry.shape, -1, dtype=np.int16)
@@ -69,46 +75,79 @@ def render_semantic_map(
     base = np.full((*geometry.shape, 3), 170, dtype=np.uint8)
     base[free] = _TINTS[np.clip(categories[free].astype(np.int64) + 1, 0, len(CATEGORIES))]
     base[occupied] = 0
-    x0, y0 = geometry.origin_x_m, geometry.origin_y_m
-    extent = (
-        x0,
-        x0 + geometry.width * geometry.resolution_m,
-        y0,
-        y0 + geometry.height * geometry.resolution_m,
+    h, w = geometry.shape
+    longer = max(h, w, 1)
+    scale = float(max(1, MAP_PX // longer)) if longer <= MAP_PX else 1.0 / -(-longer // MAP_PX)
+    map_img = cv2.resize(
+        base[::-1],
+        (max(1, round(w * scale)), max(1, round(h * scale))),
+        interpolation=cv2.INTER_NEAREST if scale >= 1.0 else cv2.INTER_AREA,
     )
-    aspect = geometry.height / max(geometry.width, 1)
-    fig = Figure(figsize=(9.0, max(3.0, 9.0 * aspect * 0.8)), dpi=dpi)
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.06, 0.08, 0.68, 0.86))
-    ax.imshow(base, origin="lower", extent=extent, interpolation="nearest")
+    left, top, right, bottom = _MARGIN
+    mh, mw = map_img.shape[:2]
+    legend_h = 22 * (len(CATEGORIES) + 2) + 20
+    picture = np.full((top + max(mh, legend_h) + bottom, left + mw + right, 3), 255, np.uint8)
+    picture[top : top + mh, left : left + mw] = map_img
+    px_per_m = scale / geometry.resolution_m
+
+    def to_px(xy_m: np.ndarray) -> np.ndarray:
+        col = left + (xy_m[:, 0] - geometry.origin_x_m) * px_per_m
+        row = top + mh - (xy_m[:, 1] - geometry.origin_y_m) * px_per_m
+        return np.round(np.stack([col, row], axis=1)).astype(np.int32)
+
     if path_xy_m is not None and len(path_xy_m) > 1:
-        p = np.asarray(path_xy_m, dtype=np.float64)
-        ax.plot(p[:, 0], p[:, 1], "-", color="crimson", lw=1.2, label="robot path")
+        cv2.polylines(
+            picture, [to_px(np.asarray(path_xy_m, np.float64))], False, _PATH_RGB, 1, cv2.LINE_AA
+        )
     places = [o for b in beliefs.values() for o in b.observations]
     if places:
-        ax.plot(
-            [o.pose.x_m for o in places],
-            [o.pose.y_m for o in places],
-            "o",
-            ms=5,
-            mfc="white",
-            mec="black",
-            label="places",
+        for col, row in to_px(np.array([[o.pose.x_m, o.pose.y_m] for o in places])):
+            cv2.circle(picture, (int(col), int(row)), 4, (255, 255, 255), -1, cv2.LINE_AA)
+            cv2.circle(picture, (int(col), int(row)), 4, _INK, 1, cv2.LINE_AA)
+    _axes(picture, geometry, (left, top, mw, mh), px_per_m)
+    _legend(picture, left + mw + 16, top + 8)
+    return picture
+
+
+def _axes(
+    picture: np.ndarray, geometry: GridGeometry, box: tuple[int, int, int, int], px_per_m: float
+) -> None:
+    """A frame round the map at box (left, top, width, height) [px], ticks labelled in metres
+    at a round spacing at least 60 px apart, and the axis names."""
+    left, top, mw, mh = box
+    cv2.rectangle(picture, (left - 1, top - 1), (left + mw, top + mh), _INK, 1)
+    step = next((s for s in (1, 2, 5, 10, 20, 50, 100) if s * px_per_m >= 60), 200)
+    x0, y0 = geometry.origin_x_m, geometry.origin_y_m
+    for x in np.arange(np.ceil(x0 / step) * step, x0 + mw / px_per_m + 1e-9, step):
+        col = int(round(left + (x - x0) * px_per_m))
+        cv2.line(picture, (col, top + mh), (col, top + mh + 4), _INK, 1)
+        cv2.putText(
+            picture, f"{x + 0.0:g}", (col - 8, top + mh + 18), _FONT, 0.4, _INK, 1, cv2.LINE_AA
         )
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    handles: list[Any] = [
-        Patch(color=_rgb01(CATEGORY_COLOURS[c]), label=display_name(c)) for c in CATEGORIES
-    ]
-    handles += ax.get_legend_handles_labels()[0]
-    fig.legend(handles=handles, loc="center right", fontsize=8, frameon=False)
-    canvas.draw()
-    rgba = np.asarray(canvas.buffer_rgba())
-    return rgba[..., :3].copy()
+    for y in np.arange(np.ceil(y0 / step) * step, y0 + mh / px_per_m + 1e-9, step):
+        row = int(round(top + mh - (y - y0) * px_per_m))
+        cv2.line(picture, (left - 5, row), (left - 1, row), _INK, 1)
+        cv2.putText(picture, f"{y + 0.0:g}", (4, row + 4), _FONT, 0.4, _INK, 1, cv2.LINE_AA)
+    cv2.putText(
+        picture, "x [m]", (left + mw // 2 - 14, top + mh + 36), _FONT, 0.45, _INK, 1, cv2.LINE_AA
+    )
+    cv2.putText(picture, "y [m]", (4, 16), _FONT, 0.45, _INK, 1, cv2.LINE_AA)
 
 
-def _rgb01(rgb: tuple[int, int, int]) -> tuple[float, float, float]:
-    return (rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0)
+def _legend(picture: np.ndarray, x: int, y: int) -> None:
+    """The categories' colours, the robot path and the places, top-down from (x, y) [px]."""
+    for k, category in enumerate(CATEGORIES):
+        row = y + 22 * k
+        cv2.rectangle(picture, (x, row), (x + 16, row + 12), CATEGORY_COLOURS[category], -1)
+        cv2.putText(
+            picture, display_name(category), (x + 24, row + 11), _FONT, 0.45, _INK, 1, cv2.LINE_AA
+        )
+    row = y + 22 * len(CATEGORIES)
+    cv2.line(picture, (x, row + 6), (x + 16, row + 6), _PATH_RGB, 2, cv2.LINE_AA)
+    cv2.putText(picture, "robot path", (x + 24, row + 11), _FONT, 0.45, _INK, 1, cv2.LINE_AA)
+    row += 22
+    cv2.circle(picture, (x + 8, row + 6), 4, _INK, 1, cv2.LINE_AA)
+    cv2.putText(picture, "places", (x + 24, row + 11), _FONT, 0.45, _INK, 1, cv2.LINE_AA)
 
 
 def save_semantic_map_png(path: str | os.PathLike[str], image_rgb: np.ndarray) -> Path:

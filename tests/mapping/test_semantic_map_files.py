@@ -45,6 +45,11 @@ def test_png_shows_category_colour_and_is_written(tmp_path: Path) -> None:
     tint = 0.45 * 255 + 0.55 * office
     close = np.abs(img.astype(float) - tint).sum(axis=2) < 6
     assert close.sum() > 500  # the office room is tinted
+    for category, rgb in CATEGORY_COLOURS.items():  # the legend: a swatch per category
+        assert np.all(img == rgb, axis=2).sum() >= 16 * 12, category
+    map_part = img[:, : img.shape[1] - 190].astype(float)  # left of the legend
+    assert (np.abs(map_part - (220, 20, 60)).sum(axis=2) < 30).sum() > 20  # the path
+    assert np.all(img[0, 0] == 255)  # white margins round the map
     out = save_semantic_map_png(tmp_path / "semantic_map.png", img)
     assert cv2.imread(str(out)).shape == img.shape
 
