@@ -217,28 +217,29 @@ class RgbdCamera:
         self._mujoco.mj_kinematics(self._model, self._data)
         self._mujoco.mj_camlight(self._model, self._data)
 
-    def _out_of_view(self) -> np.ndarray:
-        """(ngeom,) bool: static geoms whose bounding circle lies wholly outside the
-        horizontal field of view (only for a level camera; none otherwise)."""
+    def _out_of_view(self, among: np.ndarray) -> np.ndarray:
+        """(ngeom,) bool: the geoms of `among` (ngeom,) bool, static ones, whose bounding
+        circle lies wholly outside the horizontal field of view (only for a level camera;
+        none otherwise)."""
+        out = np.zeros(among.shape, dtype=bool)
         if not self._cull or abs(self.mount.pitch_rad) > 1e-9:
-            return np.zeros(self._static.shape, dtype=bool)
+            return out
+        idx = np.flatnonzero(among)
         forward = -self._data.cam_xmat[self._cam_id].reshape(3, 3)[:, 2]
-        offset = self._centre_xy - self._data.cam_xpos[self._cam_id, :2]
+        offset = self._centre_xy[idx] - self._data.cam_xpos[self._cam_id, :2]
         dist = np.hypot(offset[:, 0], offset[:, 1])
         bearing = np.arctan2(offset[:, 1], offset[:, 0]) - math.atan2(forward[1], forward[0])
         off_axis = np.abs(np.angle(np.exp(1j * bearing)))
+        reach = self._reach_m[idx]
         with np.errstate(invalid="ignore", divide="ignore"):
-            spread = np.arcsin(np.clip(self._reach_m / dist, 0.0, 1.0))
+            spread = np.arcsin(np.clip(reach / dist, 0.0, 1.0))
         margin = math.radians(1.0)
-        return (
-            self._static
-            & (dist > self._reach_m)
-            & (off_axis > self._half_hfov_rad + spread + margin)
-        )
+        out[idx] = (dist > reach) & (off_axis > self._half_hfov_rad + spread + margin)
+        return out
 
     def render(self, stamp_s: float = 0.0) -> RgbdFrame:
         """One RGB-D frame at the current pose, stamped `stamp_s` [s]."""
-        self._draw(self._out_of_view())
+        self._draw(self._out_of_view(self._static))
         self._mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
         # GL rows run bottom-up.
         rgb = np.ascontiguousarray(self._rgb[::-1])
@@ -252,7 +253,9 @@ class RgbdCamera:
             cam_xy = self._data.cam_xpos[self._cam_id, :2]
             dist = np.hypot(*(self._centre_xy - cam_xy).T) - self._reach_m
             far = self._static & (dist > self._cull_range_m)
-            hidden |= self._high | far | self._out_of_view()
+            hidden |= self._high | far
+            # Only the geoms still drawn need the (costlier) bearing test.
+            hidden |= self._out_of_view(self._static & ~hidden)
         flags = self._scene.flags
         lit = {f: int(flags[f]) for f in self._flat}
         for f, value in self._flat.items():
