@@ -8,6 +8,7 @@ All functions are pure; the mission's behaviours call them.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -254,20 +255,34 @@ def information_gain_m2(
     """
     unknown, occupied = _masks(unknown, occupied)
     res = geometry.resolution_m
-    n_rays = max(8, int(math.ceil(2.0 * math.pi * range_m / res)))
-    ang = np.linspace(0.0, 2.0 * math.pi, n_rays, endpoint=False)
-    radii = np.arange(0.5 * res, range_m + 1e-9, 0.5 * res)
-    xs = goal_xy_m[0] + np.cos(ang)[:, None] * radii[None, :]
-    ys = goal_xy_m[1] + np.sin(ang)[:, None] * radii[None, :]
-    rc = geometry.world_to_cell(xs, ys)
-    inside = geometry.contains(rc[..., 0], rc[..., 1])
-    r = np.where(inside, rc[..., 0], 0)
-    c = np.where(inside, rc[..., 1], 0)
+    dx, dy = _sweep_offsets_m(res, range_m)
+    col = np.floor((goal_xy_m[0] + dx - geometry.origin_x_m) / res).astype(np.int64)
+    row = np.floor((goal_xy_m[1] + dy - geometry.origin_y_m) / res).astype(np.int64)
+    inside = (row >= 0) & (row < geometry.height) & (col >= 0) & (col < geometry.width)
+    r = np.where(inside, row, 0)
+    c = np.where(inside, col, 0)
     blocked = ~inside | occupied[r, c]
     visible = ~np.logical_or.accumulate(blocked, axis=1)
     seen = visible & unknown[r, c]
-    flat = (r * geometry.width + c)[seen]
-    return float(np.unique(flat).size * res * res)
+    # Count distinct cells in the sweep's window (a few hundred cells a side).
+    r0, c0 = int(row.min()), int(col.min())
+    span = int(col.max()) - c0 + 1
+    window = np.zeros((int(row.max()) - r0 + 1) * span, dtype=bool)
+    window[(row[seen] - r0) * span + (col[seen] - c0)] = True
+    return float(np.count_nonzero(window) * res * res)
+
+
+@functools.lru_cache(maxsize=4)
+def _sweep_offsets_m(resolution_m: float, range_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(rays, samples) x and y offsets [m] of information_gain_m2's ray samples."""
+    n_rays = max(8, int(math.ceil(2.0 * math.pi * range_m / resolution_m)))
+    ang = np.linspace(0.0, 2.0 * math.pi, n_rays, endpoint=False)
+    radii = np.arange(0.5 * resolution_m, range_m + 1e-9, 0.5 * resolution_m)
+    dx = np.cos(ang)[:, None] * radii[None, :]
+    dy = np.sin(ang)[:, None] * radii[None, :]
+    dx.flags.writeable = False
+    dy.flags.writeable = False
+    return dx, dy
 
 
 def score_frontiers(
