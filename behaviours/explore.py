@@ -9,9 +9,11 @@ from py_trees.common import Access, Status
 
 from behaviours import keys
 from behaviours.robot_behaviour import RobotBehaviour
+from mapping.costmap import CostMap
 from mapping.errors import NoFrontierError, NoPathError
 from mapping.exploration import ExplorationParams, build_costmap_of, choose_goal, plan_to
 from mapping.frontiers import Blacklist
+from mapping.occupancy import OccupancyGrid
 
 NO_FRONTIERS = "no_frontiers"
 ALL_BLACKLISTED = "all_blacklisted"
@@ -28,8 +30,9 @@ class SelectFrontier(RobotBehaviour):
 
     Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE, EXPLORE_BLACKLIST, MAP_SEMANTIC (the places
     observed, never chosen again), EXPLORE_GOAL (for hysteresis); writes EXPLORE_GOAL
-    (ScoredFrontier or None) and EXPLORE_EXHAUSTED ("" while frontiers remain, else
-    "no_frontiers" or "all_blacklisted"). SUCCESS with a goal, FAILURE when none is left.
+    (ScoredFrontier or None), EXPLORE_COSTMAP (the cost map of the choice, for PlanPath)
+    and EXPLORE_EXHAUSTED ("" while frontiers remain, else "no_frontiers" or
+    "all_blacklisted"). SUCCESS with a goal, FAILURE when none is left.
     Instant (one tick). After a FAILURE it fails again at once, leaving the blackboard as it
     is, until `reselect_after_s` [s] have passed on the backend clock: the tree asks on every
     tick while it returns to the start, a selection is a pass over the whole map (0.4 s on
@@ -48,7 +51,7 @@ class SelectFrontier(RobotBehaviour):
         self.bb = self.attach_blackboard_client(name=name)
         for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, keys.EXPLORE_BLACKLIST, keys.MAP_SEMANTIC):
             self.bb.register_key(key=key, access=Access.READ)
-        for key in (keys.EXPLORE_GOAL, keys.EXPLORE_EXHAUSTED):
+        for key in (keys.EXPLORE_GOAL, keys.EXPLORE_COSTMAP, keys.EXPLORE_EXHAUSTED):
             self.bb.register_key(key=key, access=Access.WRITE)
         self._failed_at_s: float | None = None
 
@@ -88,6 +91,7 @@ class SelectFrontier(RobotBehaviour):
             return Status.FAILURE
         chosen = choice.chosen
         self.bb.set(keys.EXPLORE_GOAL, chosen)
+        self.bb.set(keys.EXPLORE_COSTMAP, (grid, grid.revision, choice.costmap))
         self.bb.set(keys.EXPLORE_EXHAUSTED, "")
         gx, gy = chosen.frontier.goal_xy_m
         self.feedback_message = (
@@ -102,7 +106,9 @@ class PlanPath(RobotBehaviour):
 
     Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE and the target — EXPLORE_GOAL's goal, or
     MISSION_START when `to_start`; writes EXPLORE_PATH ((N, 2) [m]). SUCCESS with a path,
-    FAILURE (NoPathError's message as feedback) when there is none. Instant.
+    FAILURE (NoPathError's message as feedback) when there is none. Instant. Plans on the
+    cost map the goal was chosen on (EXPLORE_COSTMAP) while the grid has not changed since
+    (the same tick), else on a new one.
     """
 
     def __init__(
@@ -116,7 +122,7 @@ class PlanPath(RobotBehaviour):
         self.to_start = to_start
         self.bb = self.attach_blackboard_client(name=name)
         target = keys.MISSION_START if to_start else keys.EXPLORE_GOAL
-        for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, target):
+        for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, target, keys.EXPLORE_COSTMAP):
             self.bb.register_key(key=key, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_PATH, access=Access.WRITE)
 
@@ -129,13 +135,24 @@ class PlanPath(RobotBehaviour):
         else:
             target = self.bb.get(keys.EXPLORE_GOAL).frontier.goal_xy_m
         try:
-            path = plan_to(build_costmap_of(grid, self.params), pose, target)
+            path = plan_to(self._costmap(grid), pose, target)
         except NoPathError as err:
             self.feedback_message = str(err)
             return Status.FAILURE
         self.bb.set(keys.EXPLORE_PATH, np.asarray(path.points_m))
         self.feedback_message = f"{path.length_m:.1f} m, {len(path.points_m)} waypoints"
         return Status.SUCCESS
+
+    def _costmap(self, grid: OccupancyGrid) -> CostMap:
+        if self.bb.exists(keys.EXPLORE_COSTMAP):
+            chosen_on, revision, costmap = self.bb.get(keys.EXPLORE_COSTMAP)
+            if (
+                chosen_on is grid
+                and revision == grid.revision
+                and costmap.params == self.params.costmap
+            ):
+                return costmap
+        return build_costmap_of(grid, self.params)
 
 
 class BlacklistGoal(RobotBehaviour):

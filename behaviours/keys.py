@@ -19,6 +19,7 @@ MAP_SEMANTIC = "/map/semantic"  # mapping.semantic.SemanticMap
 
 # Exploration
 EXPLORE_GOAL = "/explore/goal"  # the selected frontier goal, or None
+EXPLORE_COSTMAP = "/explore/costmap"  # (OccupancyGrid, its revision, CostMap) of the last choice
 EXPLORE_PATH = "/explore/path"  # np.ndarray (N, 2) [m], map frame, to the goal
 EXPLORE_BLACKLIST = "/explore/blacklist"  # goals that failed, with their time
 EXPLORE_FAILURE = "/explore/failure"  # str, why the last drive failed ("" when none)

@@ -87,6 +87,7 @@ class OccupancyGrid:
         self._params = params or OccupancyParams()
         self._grows = grows
         self._geometry = geometry
+        self._revision = 0
         if log_odds is None:
             self._log_odds = np.zeros(geometry.shape, dtype=np.float32)
         else:
@@ -125,6 +126,12 @@ class OccupancyGrid:
     def grows(self) -> bool:
         """True when the grid enlarges itself to take in new space."""
         return self._grows
+
+    @property
+    def revision(self) -> int:
+        """How many updates have changed this grid: what was computed from it stays current
+        while its revision is the same."""
+        return self._revision
 
     @property
     def log_odds(self) -> np.ndarray:
@@ -241,6 +248,7 @@ class OccupancyGrid:
                 max(pose.y_m, float(end_y.max())),
             )
         self._cast(pose, end_x, end_y, hit, clear_from[usable] / length_m)
+        self._revision += 1
         return int(length_m.size)
 
     def _cast(

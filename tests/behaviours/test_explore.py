@@ -6,11 +6,13 @@ import math
 
 import numpy as np
 import py_trees
+import pytest
 from fakes import FakeRobot
 from py_trees.common import Access, Status
 
 from behaviours import keys
 from behaviours.explore import BlacklistGoal, NoFrontierLeft, PlanPath, SelectFrontier
+from mapping.exploration import build_costmap_of
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.occupancy import OccupancyGrid
 from perception.sensors import LaserScan
@@ -108,3 +110,32 @@ def test_after_finding_no_frontier_the_selection_waits_before_looking_again() ->
     select.tick_once()
     assert select.status == Status.SUCCESS
     assert bb.get(keys.EXPLORE_GOAL).frontier.goal_xy_m[0] > 4.0
+
+
+def test_planning_reuses_the_choices_cost_map_until_the_grid_changes(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import behaviours.explore as explore
+
+    built: list[int] = []
+
+    def counting(grid: OccupancyGrid, params: object) -> object:
+        built.append(grid.revision)
+        return build_costmap_of(grid, params)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(explore, "build_costmap_of", counting)
+    robot = FakeRobot(Pose2D(1.0, 1.5, 0.0))
+    grid = _grid(open_east=True)
+    _board(grid, robot.pose)
+    select, plan = SelectFrontier(), PlanPath()
+    for leaf in (select, plan):
+        leaf.setup(robot=robot.ports())
+    select.tick_once()
+    plan.tick_once()
+    assert plan.status == Status.SUCCESS and built == []  # the choice's cost map
+    before = grid.revision
+    scan = LaserScan(-0.5, 0.5, 0.1, 0.05, 9.0, np.full(11, 2.0, np.float32))
+    grid.update(scan, Pose2D(1.0, 1.5, 0.0))
+    assert grid.revision == before + 1
+    plan.tick_once()
+    assert plan.status == Status.SUCCESS and built == [before + 1]  # a new one
