@@ -43,7 +43,8 @@ SCHEMA = "semantic-explorer/semantic-map/1"
 
 
 MAP_PX = 1200
-"""Longer side [px] the map is scaled to (by a whole factor, up or down) in the picture."""
+"""Longer side [px] the map is scaled to in the picture: by a whole factor up (at most 8 px a
+cell) or down."""
 _FONT = cv2.FONT_HERSHEY_SIMPLEX
 _INK = (0, 0, 0)
 _PATH_RGB = (220, 20, 60)
@@ -75,9 +76,13 @@ def render_semantic_map(
     base = np.full((*geometry.shape, 3), 170, dtype=np.uint8)
     base[free] = _TINTS[np.clip(categories[free].astype(np.int64) + 1, 0, len(CATEGORIES))]
     base[occupied] = 0
-    h, w = geometry.shape
-    longer = max(h, w, 1)
-    scale = float(max(1, MAP_PX // longer)) if longer <= MAP_PX else 1.0 / -(-longer // MAP_PX)
+    if base.size == 0:  # nothing mapped yet: a one-cell unknown map beside the legend
+        base = np.full((1, 1, 3), 170, dtype=np.uint8)
+    h, w = base.shape[:2]
+    longer = max(h, w)
+    scale = (
+        float(min(8, max(1, MAP_PX // longer))) if longer <= MAP_PX else 1.0 / -(-longer // MAP_PX)
+    )
     map_img = cv2.resize(
         base[::-1],
         (max(1, round(w * scale)), max(1, round(h * scale))),

@@ -54,6 +54,14 @@ def test_png_shows_category_colour_and_is_written(tmp_path: Path) -> None:
     assert cv2.imread(str(out)).shape == img.shape
 
 
+def test_an_empty_map_still_gives_a_picture_with_its_legend() -> None:
+    empty = GridGeometry(0.05, 0.0, 0.0, 0, 0)
+    none = np.zeros((0, 0), bool)
+    img = render_semantic_map(none, none, empty, np.zeros((0, 0), np.int32), {})
+    assert img.dtype == np.uint8 and img.shape[2] == 3
+    assert np.all(img == CATEGORY_COLOURS["office"], axis=2).sum() >= 16 * 12
+
+
 def test_json_round_trip(tmp_path: Path) -> None:
     rooms, _, _, beliefs = _scene()
     doc = semantic_map_document(GEO, rooms, beliefs)
