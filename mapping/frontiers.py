@@ -264,6 +264,8 @@ def information_gain_m2(
     blocked = ~inside | occupied[r, c]
     visible = ~np.logical_or.accumulate(blocked, axis=1)
     seen = visible & unknown[r, c]
+    if not seen.any():  # also a range under half a cell, which samples nothing
+        return 0.0
     # Count distinct cells in the sweep's window (a few hundred cells a side).
     r0, c0 = int(row.min()), int(col.min())
     span = int(col.max()) - c0 + 1

@@ -129,8 +129,9 @@ class OccupancyGrid:
 
     @property
     def revision(self) -> int:
-        """How many updates have changed this grid: what was computed from it stays current
-        while its revision is the same."""
+        """How many `update`s have integrated a beam into this grid (a new grid or a copy
+        starts at 0): a result computed from this same object stays current while its
+        revision is unchanged. Compare revisions of one object only, never of two grids."""
         return self._revision
 
     @property

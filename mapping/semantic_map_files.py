@@ -67,7 +67,10 @@ def render_semantic_map(
     free, occupied: (H, W) bool; rooms: (H, W) int room ids; path_xy_m: (N, 2) [m] or None.
     categories: (H, W) int painted category per cell (mapping.semantic.paint_categories, −1
     none); when given it colours the cells (doorway zones included) instead of each room's
-    belief label. Drawn with OpenCV (a few ms; the mission redraws it after every place).
+    belief label. The map's longer side is scaled towards MAP_PX px (a cell at most 8 px),
+    with `_MARGIN` round it for the axes and the legend (the categories, robot path, places).
+    Drawn with OpenCV: about 20 ms for a 56 × 34 m map (the mission redraws it after every
+    place).
     """
     if categories is None:
         categories = np.full(geometry.shape, -1, dtype=np.int16)

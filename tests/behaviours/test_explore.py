@@ -126,7 +126,7 @@ def test_planning_reuses_the_choices_cost_map_until_the_grid_changes(
     monkeypatch.setattr(explore, "build_costmap_of", counting)
     robot = FakeRobot(Pose2D(1.0, 1.5, 0.0))
     grid = _grid(open_east=True)
-    _board(grid, robot.pose)
+    bb = _board(grid, robot.pose)
     select, plan = SelectFrontier(), PlanPath()
     for leaf in (select, plan):
         leaf.setup(robot=robot.ports())
@@ -139,3 +139,12 @@ def test_planning_reuses_the_choices_cost_map_until_the_grid_changes(
     assert grid.revision == before + 1
     plan.tick_once()
     assert plan.status == Status.SUCCESS and built == [before + 1]  # a new one
+    # Another grid object (a mapper's, made anew each tick) at the chosen one's revision.
+    select.tick_once()
+    other = grid.copy()
+    for _ in range(grid.revision):
+        other.update(scan, Pose2D(1.0, 1.5, 0.0))
+    assert other.revision == grid.revision
+    bb.set(keys.MAP_OCCUPANCY, other)
+    plan.tick_once()
+    assert plan.status == Status.SUCCESS and built == [before + 1, other.revision]

@@ -95,6 +95,36 @@ def test_information_gain_stops_at_walls() -> None:
     assert walled < open_gain * 0.7
 
 
+def _gain_reference(
+    goal: tuple[float, float], unk: np.ndarray, occ: np.ndarray, geo: GridGeometry, range_m: float
+) -> float:
+    """information_gain_m2's definition spelt out: every sample of every ray, cells counted
+    with np.unique."""
+    res = geo.resolution_m
+    n_rays = max(8, math.ceil(2.0 * math.pi * range_m / res))
+    cells = set()
+    for a in np.linspace(0.0, 2.0 * math.pi, n_rays, endpoint=False):
+        for rad in np.arange(0.5 * res, range_m + 1e-9, 0.5 * res):
+            r, c = geo.world_to_cell(goal[0] + math.cos(a) * rad, goal[1] + math.sin(a) * rad)
+            if not geo.contains(r, c) or occ[r, c]:
+                break
+            if unk[r, c]:
+                cells.add((int(r), int(c)))
+    return len(cells) * res * res
+
+
+def test_information_gain_counts_each_unknown_cell_in_sight_once() -> None:
+    geo = GridGeometry(RES, 0.0, 0.0, 80, 60)
+    rng = np.random.default_rng(4)
+    unk = rng.random(geo.shape) < 0.5
+    occ = ~unk & (rng.random(geo.shape) < 0.04)
+    # In the middle, by the grid's edge (rays leave it) and on a 0.3 m sweep.
+    for goal, range_m in (((2.0, 1.5), 1.0), ((0.1, 2.9), 1.0), ((3.0, 1.0), 0.3)):
+        got = information_gain_m2(goal, unk, occ, geo, range_m)
+        assert got == pytest.approx(_gain_reference(goal, unk, occ, geo, range_m), abs=1e-12)
+    assert information_gain_m2((2.0, 1.5), unk, occ, geo, 0.4 * RES) == 0.0  # no sample
+
+
 def test_strategies_rank_as_defined() -> None:
     free, occ, unk, geo = _corridor_world()
     unk[:, 120:] = True

@@ -118,6 +118,19 @@ def test_invalid_beams_are_skipped_and_an_empty_scan_changes_nothing() -> None:
     assert np.array_equal(g.log_odds, before)
 
 
+def test_the_revision_counts_the_updates_that_integrated_beams() -> None:
+    g = OccupancyGrid.growing(RES)
+    assert g.revision == 0
+    g.update(_scan([1.0] * 8), Pose2D(0, 0, 0))
+    g.update(_scan([2.0] * 8), Pose2D(0, 0, 0))
+    assert g.revision == 2
+    empty = LaserScan(0.0, 1.0, 0.1, 0.0, 3.5, np.zeros(0, np.float32))
+    g.update(empty, Pose2D(0, 0, 0))
+    g.update(_scan([math.nan] * 4), Pose2D(0, 0, 0))
+    assert g.revision == 2  # nothing integrated
+    assert g.copy().revision == 0
+
+
 def test_a_cell_is_updated_once_per_scan_and_a_hit_wins_over_a_pass() -> None:
     g = OccupancyGrid.fixed(GridGeometry(RES, 0.0, 0.0, 40, 40))
     pose = Pose2D(0.025, 0.025, 0.0)

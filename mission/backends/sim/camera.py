@@ -218,9 +218,9 @@ class RgbdCamera:
         self._mujoco.mj_camlight(self._model, self._data)
 
     def _out_of_view(self, among: np.ndarray) -> np.ndarray:
-        """(ngeom,) bool: the geoms of `among` (ngeom,) bool, static ones, whose bounding
-        circle lies wholly outside the horizontal field of view (only for a level camera;
-        none otherwise)."""
+        """(ngeom,) bool: the geoms of `among` ((ngeom,) bool; static geoms only) whose
+        bounding circle lies wholly outside the horizontal field of view (only for a level
+        camera; none otherwise)."""
         out = np.zeros(among.shape, dtype=bool)
         if not self._cull or abs(self.mount.pitch_rad) > 1e-9:
             return out

@@ -550,7 +550,8 @@ def build_scene(
     mid_x, mid_y = geo.origin_x_m + size_x / 2.0, geo.origin_y_m + size_y / 2.0
     b.geom_xml.append(
         f'<geom name="floor" type="plane" pos="{_fmt(mid_x, mid_y, 0.0)}" '
-        f'size="{_fmt(size_x / 2.0 + 1.0, size_y / 2.0 + 1.0, 1.0)}" material="{floor_mat}"/>'
+        f'size="{_fmt(size_x / 2.0 + 1.0, size_y / 2.0 + 1.0, FLOOR_GRID_M)}" '
+        f'material="{floor_mat}"/>'
     )
 
     heights = _ceiling_heights(world)
