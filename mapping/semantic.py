@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry, Pose2D
@@ -181,10 +182,14 @@ def room_label(belief: RoomBelief) -> str:
 
 
 def doorway_zones(rooms: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
-    """(H, W) bool: room cells within `radius_m` [m] of a boundary between two rooms, the
-    doors of a segmented map (the ground truth's doorway: about 1 m either side of a door)."""
+    """(H, W) bool: room cells within `radius_m` [m] of a boundary between their room and
+    another, the doors of a segmented map. As the ground truth's doorway (about 1 m either
+    side of a door), a zone covers the two rooms that meet there and never reaches through
+    a wall into a third room.
+
+    rooms: (H, W) int room ids (0 = none); resolution_m: cell size [m].
+    """
     rooms = np.asarray(rooms)
-    inside = rooms > 0
     boundary = np.zeros(rooms.shape, dtype=bool)
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
         a = rooms[max(dr, 0) :, max(dc, 0) : rooms.shape[1] + min(dc, 0)]
@@ -192,12 +197,22 @@ def doorway_zones(rooms: np.ndarray, radius_m: float, resolution_m: float) -> np
         meet = (a > 0) & (b > 0) & (a != b)
         boundary[max(dr, 0) :, max(dc, 0) : rooms.shape[1] + min(dc, 0)] |= meet
         boundary[: rooms.shape[0] - dr, max(-dc, 0) : rooms.shape[1] - max(dc, 0)] |= meet
+    zones = np.zeros(rooms.shape, dtype=bool)
     if not boundary.any():
-        return boundary
-    from scipy import ndimage
-
-    dist_m = ndimage.distance_transform_edt(~boundary) * resolution_m
-    return inside & (dist_m <= radius_m)
+        return zones
+    reach = int(math.ceil(radius_m / resolution_m)) + 1
+    pieces, _ = ndimage.label(boundary, structure=np.ones((3, 3), dtype=bool))
+    for piece, box in enumerate(ndimage.find_objects(pieces), start=1):
+        # One door's boundary cells (both rooms' sides), their box widened by the radius.
+        rows = slice(max(box[0].start - reach, 0), min(box[0].stop + reach, rooms.shape[0]))
+        cols = slice(max(box[1].start - reach, 0), min(box[1].stop + reach, rooms.shape[1]))
+        here = pieces[rows, cols] == piece
+        window = rooms[rows, cols]
+        for room_id in np.unique(window[here]):
+            edge = here & (window == room_id)
+            near = ndimage.distance_transform_edt(~edge) * resolution_m
+            zones[rows, cols] |= (window == room_id) & (near <= radius_m)
+    return zones
 
 
 def paint_categories(

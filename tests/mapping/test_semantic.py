@@ -89,6 +89,25 @@ def test_doorway_zones_surround_the_boundary_between_two_rooms() -> None:
     assert not doorway_zones(np.where(rooms == 2, 0, rooms), 0.2, 0.05).any()
 
 
+def test_a_doorway_zone_never_reaches_through_a_wall_into_a_third_room() -> None:
+    from mapping.semantic import doorway_zones
+
+    # Rooms 1 and 2 meet between columns 13 and 14 (rows 2–7); room 3 lies below both,
+    # behind a one-cell wall (row 8), its cells 0.1 m from the boundary's end.
+    rooms = np.zeros((14, 30), int)
+    rooms[2:8, 1:14] = 1
+    rooms[2:8, 14:29] = 2
+    rooms[9:13, 1:29] = 3
+    zones = doorway_zones(rooms, radius_m=0.3, resolution_m=0.05)
+    assert not zones[rooms == 3].any()
+    assert zones[2:8, 8:14].all() and zones[2:8, 14:20].all()  # both sides, 0.3 m deep
+    assert not zones[:, :7].any() and not zones[:, 21:].any()
+    # Two boundaries of one room, both painted on its side.
+    rooms[2:8, 22:29] = 4
+    zones = doorway_zones(rooms, radius_m=0.1, resolution_m=0.05)
+    assert zones[2:8, 14:16].all() and zones[2:8, 20:24].all()
+
+
 def test_painted_rooms_are_never_doorway_but_doorway_zones_are() -> None:
     from mapping.semantic import RoomBelief, paint_categories
 
