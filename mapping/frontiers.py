@@ -256,6 +256,8 @@ def information_gain_m2(
     unknown, occupied = _masks(unknown, occupied)
     res = geometry.resolution_m
     dx, dy = _sweep_offsets_m(res, range_m)
+    # GridGeometry.world_to_cell and .contains, spelt out: their stacked (..., 2) result
+    # doubles the cost of this call, made for every frontier of every decision.
     col = np.floor((goal_xy_m[0] + dx - geometry.origin_x_m) / res).astype(np.int64)
     row = np.floor((goal_xy_m[1] + dy - geometry.origin_y_m) / res).astype(np.int64)
     inside = (row >= 0) & (row < geometry.height) & (col >= 0) & (col < geometry.width)

@@ -51,6 +51,8 @@ _PATH_RGB = (220, 20, 60)
 _MARGIN = (56, 28, 190, 44)
 """Picture margins (left, top, right, bottom) [px]: tick labels left and below, the legend
 on the right."""
+_LEGEND_ROW_PX = 22
+"""Height of one legend entry [px]; the legend starts 8 px below the map's top edge."""
 
 
 def render_semantic_map(
@@ -93,7 +95,7 @@ def render_semantic_map(
     )
     left, top, right, bottom = _MARGIN
     mh, mw = map_img.shape[:2]
-    legend_h = 22 * (len(CATEGORIES) + 2) + 20
+    legend_h = 8 + _LEGEND_ROW_PX * (len(CATEGORIES) + 2)
     picture = np.full((top + max(mh, legend_h) + bottom, left + mw + right, 3), 255, np.uint8)
     picture[top : top + mh, left : left + mw] = map_img
     px_per_m = scale / geometry.resolution_m
@@ -113,7 +115,7 @@ def render_semantic_map(
             cv2.circle(picture, (int(col), int(row)), 4, (255, 255, 255), -1, cv2.LINE_AA)
             cv2.circle(picture, (int(col), int(row)), 4, _INK, 1, cv2.LINE_AA)
     _axes(picture, geometry, (left, top, mw, mh), px_per_m)
-    _legend(picture, left + mw + 16, top + 8)
+    _legend(picture, left + mw + 16, top + 8)  # 8 px down, as legend_h counts
     return picture
 
 
@@ -145,15 +147,15 @@ def _axes(
 def _legend(picture: np.ndarray, x: int, y: int) -> None:
     """The categories' colours, the robot path and the places, top-down from (x, y) [px]."""
     for k, category in enumerate(CATEGORIES):
-        row = y + 22 * k
+        row = y + _LEGEND_ROW_PX * k
         cv2.rectangle(picture, (x, row), (x + 16, row + 12), CATEGORY_COLOURS[category], -1)
         cv2.putText(
             picture, display_name(category), (x + 24, row + 11), _FONT, 0.45, _INK, 1, cv2.LINE_AA
         )
-    row = y + 22 * len(CATEGORIES)
+    row = y + _LEGEND_ROW_PX * len(CATEGORIES)
     cv2.line(picture, (x, row + 6), (x + 16, row + 6), _PATH_RGB, 2, cv2.LINE_AA)
     cv2.putText(picture, "robot path", (x + 24, row + 11), _FONT, 0.45, _INK, 1, cv2.LINE_AA)
-    row += 22
+    row += _LEGEND_ROW_PX
     cv2.circle(picture, (x + 8, row + 6), 4, _INK, 1, cv2.LINE_AA)
     cv2.putText(picture, "places", (x + 24, row + 11), _FONT, 0.45, _INK, 1, cv2.LINE_AA)
 
