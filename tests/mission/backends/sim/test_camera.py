@@ -265,11 +265,10 @@ def test_the_coarse_floor_grid_draws_the_views_and_depth_of_a_fine_one(
     world = load_world("default")
     coarse = load_model(build_scene(world))
     plane = int(np.flatnonzero(coarse.geom_type == 0)[0])  # mjGEOM_PLANE
-    assert coarse.geom_size[plane, 2] == scene.FLOOR_GRID_M
+    assert coarse.geom_size[plane, 2] == pytest.approx(scene.FLOOR_GRID_M) == 1.0
     monkeypatch.setattr(scene, "FLOOR_GRID_M", 0.1)
     fine = load_model(build_scene(world))
-    assert fine.geom_size[plane, 2] == pytest.approx(0.1) and scene.FLOOR_GRID_M == 0.1
-    assert coarse.geom_size[plane, 2] == pytest.approx(1.0)
+    assert fine.geom_size[plane, 2] == pytest.approx(0.1)
     rng = np.random.default_rng(8)
     free = np.argwhere(world.reachable_free)
     with RgbdCamera(coarse) as a, RgbdCamera(fine) as b:
