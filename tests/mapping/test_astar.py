@@ -83,15 +83,20 @@ def test_wavefront_equals_astar_costs() -> None:
 @settings(max_examples=30, deadline=None)
 @given(
     seed=st.integers(0, 10_000),
-    s=st.tuples(st.integers(2, 37), st.integers(2, 37)),
+    pick=st.integers(0, 2**31),
     g=st.tuples(st.integers(2, 37), st.integers(2, 37)),
 )
-def test_path_properties(seed: int, s: tuple[int, int], g: tuple[int, int]) -> None:
+def test_path_properties(seed: int, pick: int, g: tuple[int, int]) -> None:
     rng = np.random.default_rng(seed)
     occ = rng.random((40, 40)) < 0.04
     geo = GridGeometry(RES, 0.0, 0.0, 40, 40)
     cm = build_costmap(occ, np.zeros_like(occ), geo, CostmapParams(inflation_margin_m=0.0))
-    assume(bool(cm.traversable[s]))  # a lethal start is escaped first: tested elsewhere
+    # The start is drawn among the traversable cells (a lethal start is escaped first:
+    # tested elsewhere); drawing any cell and discarding lethal ones failed Hypothesis's
+    # health check on maps where most cells are lethal.
+    starts = np.argwhere(cm.traversable)
+    assume(len(starts) > 0)
+    s = (int(starts[pick % len(starts), 0]), int(starts[pick % len(starts), 1]))
     sxy, gxy = geo.cell_to_world(*s), geo.cell_to_world(*g)
     try:
         path = plan_path(cm, (float(sxy[0]), float(sxy[1])), (float(gxy[0]), float(gxy[1])))
