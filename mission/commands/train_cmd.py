@@ -2,7 +2,11 @@
 
 Frozen pretrained backbones (efficientnet_lite0, mobilenet_v2) train only the 8-way head, on
 backbone features cached in DIR/cache (augmented copies included) and save the head alone;
-`alexnet` (from scratch) and `--fine-tune` train every weight from the images. Input modes:
+`alexnet` (from scratch) and `--fine-tune` train every weight from the images. Between the
+two, `--train-blocks K` (efficientnet_lite0, `views` input) trains the last K MBConv blocks,
+the head conv and the head on the activations entering block 16 − K, cached in DIR/cache
+like features, with the loss on each place's fused views; the model stores those parts only.
+Input modes:
 `views` (a per-view head, views fused), `views_pooled` (one head on the views' features
 pooled by mean and max; frozen backbones only) and `panorama`.
 """
@@ -31,7 +35,7 @@ ARCH_CHOICES = ("alexnet", "efficientnet_lite0", "mobilenet_v2")
 
 
 def solver_path(name: str) -> Path:
-    """A solver YAML shipped in perception/classifier/solvers/ ('paper' or 'head')."""
+    """A solver YAML shipped in perception/classifier/solvers/ ('paper', 'head', 'blocks')."""
     return Path(str(resources.files("perception.classifier") / "solvers" / f"{name}.yaml"))
 
 
@@ -53,6 +57,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="solver YAML (default: solvers/head.yaml for a frozen backbone, paper.yaml else)",
     )
     t.add_argument("--fine-tune", action="store_true", help="train every weight of a backbone")
+    t.add_argument(
+        "--train-blocks",
+        type=int,
+        default=0,
+        help="train the last K MBConv blocks of efficientnet_lite0 too (views input; 0)",
+    )
     t.add_argument(
         "--val-fraction",
         type=float,
@@ -108,15 +118,20 @@ def _run(args: argparse.Namespace) -> int:
     train_idx, val_idx = split_places(labels, args.val_fraction, rng)
     frozen = args.arch != "alexnet" and not args.fine_tune
     pooled = args.input_mode == "views_pooled"
+    if args.train_blocks:
+        _check_train_blocks(args)
     if pooled and not frozen:
         raise ClassifierError(
             f"--input views_pooled needs a frozen pretrained backbone, not {args.arch}"
             + (" with --fine-tune" if args.fine_tune else "")
         )
-    solver = SolverConfig.from_yaml(args.solver or solver_path("head" if frozen else "paper"))
+    default_solver = "blocks" if args.train_blocks else "head" if frozen else "paper"
+    solver = SolverConfig.from_yaml(args.solver or solver_path(default_solver))
     prep = ARCHITECTURES[args.arch]
     net = PlaceNet(args.arch, len(CATEGORIES), pretrained=args.arch != "alexnet", pooled=pooled)
-    if frozen:
+    if args.train_blocks:
+        curves = _train_blocks(net, records, labels, train_idx, val_idx, args, solver, rng)
+    elif frozen:
         from perception.classifier.feature_cache import (
             fit_head,
             fit_pooled_head,
@@ -154,7 +169,8 @@ def _run(args: argparse.Namespace) -> int:
         net.head.load_state_dict(head.state_dict())
     else:
         curves = _train_full(net, records, labels, train_idx, val_idx, args, solver, prep, rng)
-    info = ModelInfo(args.arch, args.input_mode, CATEGORIES, prep, head_only=frozen)
+    trained = args.train_blocks
+    info = ModelInfo(args.arch, args.input_mode, CATEGORIES, prep, frozen and not trained, trained)
     save_checkpoint(net, info, out)
     plot_curves(curves, str(curves_path(out)), title=f"{args.arch} ({args.input_mode})")
     val = (
@@ -164,6 +180,72 @@ def _run(args: argparse.Namespace) -> int:
     )
     print(f"{out}: {args.arch} {args.input_mode}, {train_idx.size} training places, {val}")
     return 0
+
+
+def _check_train_blocks(args: argparse.Namespace) -> None:
+    """--train-blocks needs efficientnet_lite0, views input, no --fine-tune, K in 1..16."""
+    if args.arch != "efficientnet_lite0" or args.input_mode != "views" or args.fine_tune:
+        raise ClassifierError(
+            f"--train-blocks {args.train_blocks} needs --arch efficientnet_lite0 --input views "
+            f"without --fine-tune, not --arch {args.arch} --input {args.input_mode}"
+            + (" --fine-tune" if args.fine_tune else "")
+        )
+    if not 1 <= args.train_blocks <= 16:
+        raise ClassifierError(f"--train-blocks {args.train_blocks} must be in 1..16 (or 0)")
+
+
+def _train_blocks(
+    net: PlaceNet,
+    records: list[PlaceRecord],
+    labels: np.ndarray,
+    train_idx: np.ndarray,
+    val_idx: np.ndarray,
+    args: argparse.Namespace,
+    solver: SolverConfig,
+    rng: np.random.Generator,
+) -> TrainingCurves:
+    """The last `args.train_blocks` blocks and the head, on cached activations below them."""
+    import torch
+    from tqdm import tqdm
+
+    from perception.classifier.feature_cache import place_features
+    from perception.classifier.training import train_top
+
+    block = net.backbone.num_blocks - args.train_blocks
+    with tqdm(total=len(records), desc="activations", unit="place", file=sys.stderr) as bar:
+        acts = place_features(
+            records,
+            args.arch,
+            args.input_mode,
+            Path(args.data) / "cache",
+            backbone=net.backbone,
+            copies=args.augment,
+            seed=args.seed,
+            progress=lambda done, total: bar.update(done - bar.n),
+            block=block,
+        )
+    val_acts, val_true = acts[0, val_idx], labels[val_idx]
+
+    def evaluate_top(model: torch.nn.Module) -> float:
+        correct = 0
+        with torch.inference_mode():
+            for start in range(0, len(val_acts), 16):
+                x = torch.from_numpy(val_acts[start : start + 16].astype(np.float32))
+                pred = model(x).argmax(dim=1).numpy()
+                correct += int((pred == val_true[start : start + 16]).sum())
+        return correct / max(len(val_acts), 1)
+
+    with tqdm(total=solver.max_iter, desc="train blocks", unit="it", file=sys.stderr) as bar:
+        return train_top(
+            net,
+            acts[:, train_idx],
+            labels[train_idx],
+            block,
+            solver,
+            rng,
+            evaluate=evaluate_top if val_idx.size else None,
+            progress=lambda done, total: bar.update(done - bar.n),
+        )
 
 
 def _train_full(

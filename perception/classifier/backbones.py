@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from torch import nn
@@ -67,16 +68,69 @@ class Backbone(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.body(x)
 
+    @property
+    def num_blocks(self) -> int:
+        """How many MBConv blocks the backbone has (those `--train-blocks` counts from the end);
+        0 for a backbone that cannot be split."""
+        return self.body.num_blocks if isinstance(self.body, _EfficientNetFeatures) else 0
+
+    def _split(self) -> _EfficientNetFeatures:
+        if not isinstance(self.body, _EfficientNetFeatures):
+            raise ClassifierError(
+                f"{self.arch} cannot be split into blocks; efficientnet_lite0 can"
+            )
+        return self.body
+
+    def activations_before(self, x: torch.Tensor, block: int) -> torch.Tensor:
+        """(B, 3, S, S) → the (B, C, h, w) activations that enter MBConv block `block`."""
+        return self._split().activations_before(x, block)
+
+    def features_from(self, h: torch.Tensor, block: int) -> torch.Tensor:
+        """Activations entering block `block` → (B, feature_dim) features (the rest of the net)."""
+        return self._split().features_from(h, block)
+
+    def top_prefixes(self, block: int) -> tuple[str, ...]:
+        """State-dict key prefixes (within the backbone) of blocks `block`… and the head conv:
+        the part that `--train-blocks` trains and a checkpoint then stores."""
+        self._split()
+        blocks = tuple(f"body.net._blocks.{i}." for i in range(block, self.num_blocks))
+        return (*blocks, "body.net._conv_head.", "body.net._bn1.")
+
 
 class _EfficientNetFeatures(nn.Module):
-    """EfficientNet-Lite0 up to its global pooling: (B, 3, 224, 224) → (B, 1280)."""
+    """EfficientNet-Lite0 up to its global pooling: (B, 3, 224, 224) → (B, 1280).
+
+    The same computation as the package's `extract_features` (eval mode: no drop-connect),
+    split at any MBConv block so that the part below it can be run once and cached.
+    """
 
     def __init__(self, net: nn.Module) -> None:
         super().__init__()
-        self.net = net
+        self.net: Any = net  # the package's EfficientNet (untyped)
+
+    @property
+    def num_blocks(self) -> int:
+        """Its MBConv blocks: 16."""
+        return len(self.net._blocks)
+
+    def activations_before(self, x: torch.Tensor, block: int) -> torch.Tensor:
+        net = self.net
+        if not 0 <= block <= self.num_blocks:
+            raise ClassifierError(f"block {block} outside 0..{self.num_blocks}")
+        h = net._swish(net._bn0(net._conv_stem(x)))
+        for b in net._blocks[:block]:
+            h = b(h)
+        return h
+
+    def features_from(self, h: torch.Tensor, block: int) -> torch.Tensor:
+        net = self.net
+        for b in net._blocks[block:]:
+            h = b(h)
+        return net._swish(net._bn1(net._conv_head(h))).mean(dim=(2, 3))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net.extract_features(x).mean(dim=(2, 3))  # type: ignore[operator]
+        n = self.num_blocks
+        return self.features_from(self.activations_before(x, n), n)
 
 
 def _efficientnet_lite0(pretrained: bool) -> nn.Module:

@@ -1,8 +1,9 @@
 """Classifier checkpoints as safetensors: tensors only, so loading never runs code.
 
 The header's metadata records the format version, class names, architecture, input mode,
-preprocessing, and whether the file holds the whole network or only the head on top of a
-pretrained backbone that the offline packages supply.
+preprocessing, and whether the file holds the whole network, or only the head (and the last
+`trained_blocks` blocks of the backbone, with its head conv) on top of the pretrained backbone
+that the offline packages supply.
 """
 
 from __future__ import annotations
@@ -34,13 +35,29 @@ class ModelInfo:
     classes: tuple[str, ...]
     preprocessing: Preprocessing
     head_only: bool
+    trained_blocks: int = 0
+    """Last MBConv blocks of the pretrained backbone trained too and stored with the head."""
+
+    @property
+    def pretrained_base(self) -> bool:
+        """Whether the rest of the backbone comes from the offline package's ImageNet weights."""
+        return self.head_only or self.trained_blocks > 0
+
+
+def stored_prefixes(net: PlaceNet, info: ModelInfo) -> tuple[str, ...]:
+    """The state-dict key prefixes a checkpoint of `info` holds ('' = everything)."""
+    if info.trained_blocks:
+        first = net.backbone.num_blocks - info.trained_blocks
+        return ("head.", *("backbone." + p for p in net.backbone.top_prefixes(first)))
+    return ("head.",) if info.head_only else ("",)
 
 
 def save_checkpoint(net: PlaceNet, info: ModelInfo, path: str | Path) -> None:
-    """Write `net` (all of it, or only its head when `info.head_only`) atomically to `path`."""
-    state = net.state_dict()
-    if info.head_only:
-        state = {k: v for k, v in state.items() if k.startswith("head.")}
+    """Write `net` (all of it, or only the parts `stored_prefixes` names) atomically to `path`."""
+    if info.head_only and info.trained_blocks:
+        raise ClassifierError("a checkpoint is head-only or stores trained blocks, not both")
+    prefixes = stored_prefixes(net, info)
+    state = {k: v for k, v in net.state_dict().items() if k.startswith(prefixes)}
     metadata = {
         "format": FORMAT,
         "arch": info.arch,
@@ -48,6 +65,7 @@ def save_checkpoint(net: PlaceNet, info: ModelInfo, path: str | Path) -> None:
         "classes": json.dumps(list(info.classes)),
         "preprocessing": json.dumps(asdict(info.preprocessing)),
         "head_only": json.dumps(info.head_only),
+        "trained_blocks": json.dumps(info.trained_blocks),
     }
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -88,9 +106,14 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
         raw = json.loads(meta["preprocessing"])
         prep = Preprocessing(int(raw["input_size"]), tuple(raw["mean"]), tuple(raw["std"]))
         info = ModelInfo(
-            meta["arch"], meta["input_mode"], classes, prep, json.loads(meta["head_only"])
+            meta["arch"],
+            meta["input_mode"],
+            classes,
+            prep,
+            json.loads(meta["head_only"]),
+            int(json.loads(meta.get("trained_blocks", "0"))),
         )
-    except (KeyError, TypeError, json.JSONDecodeError) as err:
+    except (KeyError, TypeError, ValueError) as err:
         raise ClassifierError(f"model file {str(path)!r} has incomplete metadata: {err}") from err
     if classes != CATEGORIES:
         raise ClassifierError(
@@ -103,11 +126,24 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
             f"model file {str(path)!r} has unknown input mode {info.input_mode!r}"
         )
     pooled = info.input_mode == "views_pooled"
-    net = PlaceNet(info.arch, len(classes), pretrained=info.head_only, pooled=pooled)
-    target = net.head if info.head_only else net
-    state = {k.removeprefix("head."): v for k, v in tensors.items()} if info.head_only else tensors
+    net = PlaceNet(info.arch, len(classes), pretrained=info.pretrained_base, pooled=pooled)
+    if not 0 <= info.trained_blocks <= net.backbone.num_blocks or (
+        info.trained_blocks and info.head_only
+    ):
+        raise ClassifierError(
+            f"model file {str(path)!r} has trained_blocks {info.trained_blocks} with head_only "
+            f"{info.head_only} (expected 0..{net.backbone.num_blocks}, and not head-only)"
+        )
+    prefixes = stored_prefixes(net, info)
+    expected = {k for k in net.state_dict() if k.startswith(prefixes)}
+    if set(tensors) != expected:
+        odd = sorted(set(tensors) ^ expected)
+        raise ClassifierError(
+            f"model file {str(path)!r} does not fit {info.arch}: {len(odd)} tensors missing or "
+            f"unexpected (first {odd[0]!r})"
+        )
     try:
-        target.load_state_dict(state, strict=True)
+        net.load_state_dict(tensors, strict=False)
     except RuntimeError as err:
         first = str(err).splitlines()[0]
         raise ClassifierError(

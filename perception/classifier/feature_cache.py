@@ -1,9 +1,11 @@
 """Frozen-backbone features of a data set's places, computed once and cached beside it.
 
-The cache file `<cache_dir>/<arch>_<mode>[_aug<copies>s<seed>].npy` holds (1 + copies, P, V, D)
-float32 features (copy 0 unaugmented; V = 8 views or 1 panorama per place) and a `.json`
-key: the images' paths, sizes and modification times, the architecture and the augmentation.
-Any change to the images or the request recomputes it.
+The cache file `<cache_dir>/<arch>_<mode>[_b<block>][_aug<copies>s<seed>].npy` holds
+(1 + copies, P, V, D) float32 features (copy 0 unaugmented; V = 8 views or 1 panorama per
+place), or with `_b<block>` the (1 + copies, P, V, C, h, w) float16 activations that enter
+MBConv block `block` (for training the blocks above it), and a `.json` key: the images' paths,
+sizes and modification times, the architecture, the block and the augmentation. Any change to
+the images or the request recomputes it.
 """
 
 from __future__ import annotations
@@ -20,13 +22,9 @@ import torch
 from perception.categories import CATEGORIES
 from perception.classifier.backbones import ARCHITECTURES, Backbone, PooledHead
 from perception.classifier.dataset import PlaceRecord, read_rgb
+from perception.classifier.preprocess import to_batch
 from perception.classifier.solver import SolverConfig
-from perception.classifier.training import (
-    TrainingCurves,
-    augmented_copies,
-    extract_features,
-    train_head,
-)
+from perception.classifier.training import TrainingCurves, augmented_copies, train_head
 from perception.errors import ClassifierError
 
 Progress = Callable[[int, int], None]
@@ -47,14 +45,28 @@ def place_images(record: PlaceRecord, mode: str) -> tuple[Path, ...]:
     raise ClassifierError(f"unknown input mode {mode!r}; expected one of {', '.join(INPUT_MODES)}")
 
 
-def cache_key(records: Sequence[PlaceRecord], arch: str, mode: str, copies: int, seed: int) -> str:
+def cache_key(
+    records: Sequence[PlaceRecord],
+    arch: str,
+    mode: str,
+    copies: int,
+    seed: int,
+    block: int | None = None,
+) -> str:
     """sha256 of what the features depend on."""
     files = []
     for record in records:
         for path in place_images(record, mode):
             st = path.stat()
             files.append([str(path), st.st_size, st.st_mtime_ns])
-    doc = {"arch": arch, "mode": mode, "copies": copies, "seed": seed, "files": files}
+    doc = {
+        "arch": arch,
+        "mode": mode,
+        "block": block,
+        "copies": copies,
+        "seed": seed,
+        "files": files,
+    }
     return hashlib.sha256(json.dumps(doc).encode()).hexdigest()
 
 
@@ -67,18 +79,23 @@ def place_features(
     copies: int = 0,
     seed: int = 0,
     progress: Progress | None = None,
+    block: int | None = None,
 ) -> np.ndarray:
     """(1 + copies, P, V, D) float32 frozen-backbone features of P places, from the cache when
     it is current, else computed (the pretrained backbone of `arch` unless one is given) and
-    stored. Copy k ≥ 1 is augmented with a Generator seeded by (seed, place number, k)."""
+    stored. Copy k ≥ 1 is augmented with a Generator seeded by (seed, place number, k).
+    With `block`, the (1 + copies, P, V, C, h, w) float16 activations entering that block."""
     if arch not in ARCHITECTURES:
         raise ClassifierError(f"unknown architecture {arch!r}")
+    if not records:
+        raise ClassifierError("no places to compute features of")
     if copies < 0:
         raise ClassifierError(f"augmented copies {copies} must be >= 0")
     place_images(records[0], mode)  # an unknown mode is named before any work
     mode = feature_mode(mode)  # views_pooled shares the views' cache
-    name = f"{arch}_{mode}" + (f"_aug{copies}s{seed}" if copies else "")
-    key = cache_key(records, arch, mode, copies, seed)
+    name = f"{arch}_{mode}" + (f"_b{block}" if block is not None else "")
+    name += f"_aug{copies}s{seed}" if copies else ""
+    key = cache_key(records, arch, mode, copies, seed, block)
     if cache_dir is not None:
         npy, meta = Path(cache_dir) / f"{name}.npy", Path(cache_dir) / f"{name}.json"
         if npy.is_file() and meta.is_file():
@@ -92,18 +109,26 @@ def place_features(
         backbone = Backbone(arch, pretrained=True)
     prep = ARCHITECTURES[arch]
     n_views = len(place_images(records[0], mode))
-    out = np.empty((1 + copies, len(records), n_views, backbone.feature_dim), dtype=np.float32)
+    backbone.eval()
+    out: np.ndarray | None = None
     for p, record in enumerate(records):
         paths = place_images(record, mode)
         if len(paths) != n_views:
             raise ClassifierError(f"place {record.place_id} has {len(paths)} images, not {n_views}")
         images = [read_rgb(path) for path in paths]
         rng = np.random.default_rng([seed, p])
-        batch = augmented_copies(images, copies, rng)
-        feats = extract_features(backbone, batch, prep, batch_size=len(batch))
-        out[:, p] = feats.reshape(1 + copies, n_views, -1)
+        x = to_batch(augmented_copies(images, copies, rng), prep)
+        with torch.inference_mode():
+            feats = (
+                backbone(x) if block is None else backbone.activations_before(x, block)
+            ).numpy()
+        if out is None:
+            dtype = np.float32 if block is None else np.float16
+            out = np.empty((1 + copies, len(records), n_views, *feats.shape[1:]), dtype=dtype)
+        out[:, p] = feats.reshape(1 + copies, n_views, *feats.shape[1:])
         if progress:
             progress(p + 1, len(records))
+    assert out is not None  # records is not empty
     if cache_dir is not None:
         Path(cache_dir).mkdir(parents=True, exist_ok=True)
         tmp = npy.with_name(npy.name + ".tmp.npy")

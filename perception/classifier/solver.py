@@ -14,7 +14,8 @@ from perception.errors import ClassifierError
 @dataclass(frozen=True)
 class SolverConfig:
     """SGD settings in Caffe's names. lr at iteration i = base_lr · gamma^floor(i / stepsize)
-    for lr_policy "step" (the paper's), base_lr throughout for "fixed"."""
+    for lr_policy "step" (the paper's), base_lr throughout for "fixed". `clip_gradients` > 0
+    scales the gradient down to that L2 norm where it is longer (Caffe's; 0 = off)."""
 
     base_lr: float = 1e-4
     lr_policy: str = "step"
@@ -25,6 +26,7 @@ class SolverConfig:
     max_iter: int = 4000
     test_interval: int = 500
     batch_size: int = 32
+    clip_gradients: float = 0.0
 
     def __post_init__(self) -> None:
         if self.lr_policy not in ("step", "fixed"):
@@ -33,6 +35,8 @@ class SolverConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ClassifierError(f"solver {name}={value!r} must be a positive number")
+        if not (isinstance(self.clip_gradients, int | float) and self.clip_gradients >= 0):
+            raise ClassifierError(f"solver clip_gradients={self.clip_gradients!r} must be >= 0")
         for name in ("momentum", "weight_decay"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0 <= value < 1):

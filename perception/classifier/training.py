@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from perception.classifier.augment import augment
-from perception.classifier.backbones import Backbone, Preprocessing
+from perception.classifier.backbones import PlaceNet, Preprocessing
 from perception.classifier.preprocess import to_batch
 from perception.classifier.solver import SolverConfig
 from perception.errors import ClassifierError
@@ -34,25 +34,6 @@ class TrainingCurves:
     test_accuracy: list[float] = field(default_factory=list)
 
 
-def extract_features(
-    backbone: Backbone,
-    images: Sequence[np.ndarray],
-    prep: Preprocessing,
-    batch_size: int = 32,
-    progress: Progress | None = None,
-) -> np.ndarray:
-    """(N, D) float32 features of N RGB uint8 images through a frozen backbone."""
-    backbone.eval()
-    out = np.empty((len(images), backbone.feature_dim), dtype=np.float32)
-    with torch.inference_mode():
-        for start in range(0, len(images), batch_size):
-            chunk = images[start : start + batch_size]
-            out[start : start + len(chunk)] = backbone(to_batch(chunk, prep)).numpy()
-            if progress:
-                progress(start + len(chunk), len(images))
-    return out
-
-
 def augmented_copies(
     images: Sequence[np.ndarray], copies: int, rng: np.random.Generator
 ) -> list[np.ndarray]:
@@ -65,7 +46,10 @@ def augmented_copies(
 
 def _sgd(params: Sequence[nn.Parameter], solver: SolverConfig) -> torch.optim.SGD:
     return torch.optim.SGD(
-        params, lr=solver.base_lr, momentum=solver.momentum, weight_decay=solver.weight_decay
+        [p for p in params if p.requires_grad],
+        lr=solver.base_lr,
+        momentum=solver.momentum,
+        weight_decay=solver.weight_decay,
     )
 
 
@@ -117,6 +101,68 @@ def train_network(
     return _run_sgd(net, batch, len(images), solver, rng, evaluate, progress)
 
 
+class FusedTop(nn.Module):
+    """The part of a `PlaceNet` from MBConv block `block` up, on cached activations: (B, V, C,
+    h, w) activations of B places' V views → (B, 8) fused log-probabilities, the mean over the
+    views of each view's log-softmax (as `views` input classifies a place).
+
+    Only blocks `block`…, the head conv and the head learn; batch-norm layers keep their
+    ImageNet statistics in training too (batches of a few places are too small to re-estimate
+    them).
+    """
+
+    def __init__(self, net: PlaceNet, block: int) -> None:
+        super().__init__()
+        self.net = net
+        self.block = block
+        prefixes = ("head.", *("backbone." + p for p in net.backbone.top_prefixes(block)))
+        for name, param in net.named_parameters():
+            param.requires_grad_(name.startswith(prefixes))
+
+    def train(self, mode: bool = True) -> FusedTop:
+        super().train(mode)
+        for module in self.modules():
+            if isinstance(module, nn.BatchNorm2d):
+                module.eval()
+        return self
+
+    def forward(self, activations: torch.Tensor) -> torch.Tensor:
+        b, v = activations.shape[:2]
+        features = self.net.backbone.features_from(activations.flatten(0, 1), self.block)
+        log_p = torch.log_softmax(self.net.head(features), dim=1)
+        return log_p.view(b, v, -1).mean(dim=1)
+
+
+def train_top(
+    net: PlaceNet,
+    activations: np.ndarray,
+    labels: np.ndarray,
+    block: int,
+    solver: SolverConfig,
+    rng: np.random.Generator,
+    evaluate: Callable[[nn.Module], float] | None = None,
+    progress: Progress | None = None,
+) -> TrainingCurves:
+    """Train blocks `block`… of `net`'s backbone and its head in place, on (C, P, V, c, h, w)
+    cached activations (C copies, copy 0 unaugmented) of P places labelled (P,).
+
+    A sample is a place: each of its V views from a random copy, the loss the cross-entropy of
+    the views' fused distribution (so a view that shows nothing of its room, a bare wall, may
+    stay undecided instead of being pushed towards the place's label). `evaluate(model)` gets a
+    `FusedTop`.
+    """
+    copies, places, views = activations.shape[:3]
+    y = _check_labels(places, labels, _num_outputs(net))
+    top = FusedTop(net, block)
+
+    def batch(idx: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        pick = rng.integers(0, copies, size=(idx.size, views))
+        x = activations[pick, idx[:, None], np.arange(views)[None, :]]
+        return torch.from_numpy(x.astype(np.float32)), y[idx]
+
+    return _run_sgd(top, batch, places, solver, rng, evaluate, progress)
+
+
 def _num_outputs(net: nn.Module) -> int:
     last = [m for m in net.modules() if isinstance(m, nn.Linear)][-1]
     return last.out_features
@@ -147,6 +193,8 @@ def _run_sgd(
         optimiser.zero_grad()
         loss = nn.functional.cross_entropy(model(x), y)
         loss.backward()
+        if solver.clip_gradients:
+            nn.utils.clip_grad_norm_(model.parameters(), solver.clip_gradients)
         optimiser.step()
         curves.iterations.append(it + 1)
         curves.loss.append(loss.item())

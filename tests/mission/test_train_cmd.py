@@ -140,3 +140,53 @@ def test_views_pooled_refuses_a_network_trained_from_scratch(
     args += ["--input", "views_pooled", "--out", str(tmp_path / "m.safetensors")]
     assert main(args) != 0
     assert "views_pooled needs a frozen pretrained backbone, not alexnet" in capsys.readouterr().err
+
+
+def test_train_blocks_stores_the_trained_top_and_classifies(tmp_path: Path) -> None:
+    import torch
+    from _place_set import TINY_SOLVER
+
+    from perception.classifier.backbones import PlaceNet
+    from perception.classifier.classifier import PlaceClassifier
+    from perception.classifier.dataset import load_manifest, read_rgb
+
+    data = tiny_place_set()
+    solver = tmp_path / "s.yaml"
+    solver.write_text(TINY_SOLVER.replace("max_iter: 60", "max_iter: 4").replace("30", "2"))
+    model = tmp_path / "top.safetensors"
+    args = ["train", "--data", str(data), "--arch", "efficientnet_lite0", "--input", "views"]
+    args += ["--out", str(model), "--solver", str(solver), "--train-blocks", "2"]
+    assert main([*args, "--augment", "1", "--val-fraction", "0.5"]) == 0
+    net, info = load_checkpoint(model)
+    assert info.trained_blocks == 2 and not info.head_only and info.pretrained_base
+    # the head, blocks 14 and 15 and the head conv (6.1 MB): more than a head (41 kB), less
+    # than the whole network (13.6 MB)
+    assert 100_000 < model.stat().st_size < 10_000_000
+    assert any((data / "cache").glob("efficientnet_lite0_views_b14_aug1s0.npy"))
+    pretrained = PlaceNet("efficientnet_lite0", 8, pretrained=True).state_dict()
+    trained = net.state_dict()
+    key = "backbone.body.net._blocks.15._project_conv.weight"
+    assert not torch.equal(trained[key], pretrained[key])  # trained and stored
+    key = "backbone.body.net._blocks.13._project_conv.weight"
+    assert torch.equal(trained[key], pretrained[key])  # from the offline package
+    record = load_manifest(data)[0]
+    result = PlaceClassifier(model).classify(views=[read_rgb(v) for v in record.views])
+    assert abs(result.probabilities.sum() - 1.0) < 1e-9 and result.label in CATEGORIES
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--arch", "mobilenet_v2"], "needs --arch efficientnet_lite0 --input views"),
+        (["--input", "panorama"], "needs --arch efficientnet_lite0 --input views"),
+        (["--train-blocks", "17"], "--train-blocks 17 must be in 1..16"),
+    ],
+)
+def test_train_blocks_bad_arguments_give_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str], message: str
+) -> None:
+    args = ["train", "--data", str(tiny_place_set()), "--arch", "efficientnet_lite0"]
+    args += ["--input", "views", "--out", str(tmp_path / "m.safetensors"), "--train-blocks", "3"]
+    assert main([*args, *extra]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("semantic-explorer: error:") and message in err[-1]

@@ -177,3 +177,50 @@ def test_pooled_onnx_runtime_agrees_with_torch(pooled_checkpoint: Path) -> None:
     a = PlaceClassifier(pooled_checkpoint).classify(views=views).probabilities
     b = PlaceClassifier(pooled_checkpoint, runtime="onnx").classify(views=views).probabilities
     np.testing.assert_allclose(a, b, atol=1e-4)
+
+
+def test_a_trained_blocks_checkpoint_stores_the_top_and_refuses_a_mismatch(tmp_path: Path) -> None:
+    from safetensors import safe_open
+    from safetensors.torch import load_file, save_file
+
+    net = PlaceNet("efficientnet_lite0", len(CATEGORIES), pretrained=True)
+    with torch.no_grad():  # as if trained: blocks 14 and 15 differ from the package's weights
+        net.backbone.body.net._blocks[15]._project_conv.weight.add_(1.0)
+    info = ModelInfo(
+        "efficientnet_lite0",
+        "views",
+        CATEGORIES,
+        ARCHITECTURES["efficientnet_lite0"],
+        head_only=False,
+        trained_blocks=2,
+    )
+    path = tmp_path / "top.safetensors"
+    save_checkpoint(net, info, path)
+    stored = load_file(str(path))
+    assert all(
+        k.startswith(
+            (
+                "head.",
+                "backbone.body.net._blocks.14.",
+                "backbone.body.net._blocks.15.",
+                "backbone.body.net._conv_head.",
+                "backbone.body.net._bn1.",
+            )
+        )
+        for k in stored
+    )
+    loaded, loaded_info = load_checkpoint(path)
+    assert loaded_info == info
+    for (k, v), (k2, v2) in zip(net.state_dict().items(), loaded.state_dict().items(), strict=True):
+        assert k == k2 and torch.equal(v, v2), k
+    # metadata claiming one trained block for a file holding two is refused, naming the file
+    with safe_open(str(path), framework="pt") as handle:
+        meta = dict(handle.metadata())
+    meta["trained_blocks"] = "1"
+    save_file(stored, str(tmp_path / "bad.safetensors"), meta)
+    with pytest.raises(ClassifierError, match="bad.safetensors.*does not fit efficientnet_lite0"):
+        load_checkpoint(tmp_path / "bad.safetensors")
+    meta["trained_blocks"] = "40"
+    save_file(stored, str(tmp_path / "bad.safetensors"), meta)
+    with pytest.raises(ClassifierError, match="trained_blocks 40"):
+        load_checkpoint(tmp_path / "bad.safetensors")

@@ -44,6 +44,7 @@ def test_step_policy_divides_by_ten_every_stepsize() -> None:
         ("learning_rate: 0.1\n", "unknown keys \\['learning_rate'\\]"),
         ("base_lr: [\n", "unreadable"),
         ("- 1\n", "must hold a mapping"),
+        ("clip_gradients: -1\n", "clip_gradients=-1 must be >= 0"),
     ],
 )
 def test_bad_solver_files_are_named(tmp_path: Path, text: str, message: str) -> None:
@@ -75,6 +76,32 @@ def test_head_training_separates_clusters_and_records_curves(tmp_path: Path) -> 
     assert np.mean(curves.loss[-20:]) < np.mean(curves.loss[:20])
     plot_curves(curves, str(tmp_path / "curves.png"))
     assert (tmp_path / "curves.png").stat().st_size > 1000
+
+
+def test_clip_gradients_bounds_each_step() -> None:
+    rng = np.random.default_rng(0)
+    feats = rng.normal(0.0, 50.0, (64, 16)).astype(np.float32)  # long gradients
+    labels = np.arange(64) % 8
+    steps = []
+    for clip in (0.0, 0.01):
+        torch.manual_seed(0)
+        head = torch.nn.Linear(16, 8)
+        before = torch.cat([p.detach().flatten().clone() for p in head.parameters()])
+        solver = SolverConfig(
+            base_lr=1.0,
+            lr_policy="fixed",
+            momentum=0.0,
+            weight_decay=0.0,
+            max_iter=1,
+            test_interval=1,
+            batch_size=64,
+            clip_gradients=clip,
+        )
+        train_head(head, feats, labels, solver, np.random.default_rng(0))
+        after = torch.cat([p.detach().flatten() for p in head.parameters()])
+        steps.append(float((after - before).norm()))
+    assert steps[0] > 1.0  # unclipped: lr · |gradient|
+    assert steps[1] == pytest.approx(0.01, rel=1e-3)  # clipped to lr · 0.01
 
 
 def test_network_training_runs_on_images_with_augmentation() -> None:
@@ -126,3 +153,50 @@ def test_pooled_head_learns_what_only_one_view_shows() -> None:
     np.testing.assert_allclose(z.std(axis=0), 1.0, atol=1e-3)
     with pytest.raises(ClassifierError, match="labels for"):
         fit_pooled_head(train[None], train_labels[:-1], solver, rng)
+
+
+def test_efficientnet_split_at_any_block_is_the_whole_network() -> None:
+    from perception.classifier.backbones import Backbone
+
+    torch.manual_seed(0)
+    backbone = Backbone("efficientnet_lite0", pretrained=False).eval()
+    x = torch.randn(2, 3, 224, 224)
+    with torch.inference_mode():
+        whole = backbone(x)
+        for block in (0, 13, 16):
+            split = backbone.features_from(backbone.activations_before(x, block), block)
+            assert torch.allclose(split, whole, atol=1e-5), block
+    assert backbone.activations_before(x, 13).shape == (2, 192, 7, 7)
+    with pytest.raises(ClassifierError, match="mobilenet_v2 cannot be split"):
+        Backbone("mobilenet_v2", pretrained=False).activations_before(x, 3)
+
+
+def test_top_training_moves_only_the_top_and_keeps_batch_norm_statistics() -> None:
+    from perception.classifier.backbones import PlaceNet
+    from perception.classifier.training import FusedTop, train_top
+
+    torch.manual_seed(0)
+    net = PlaceNet("efficientnet_lite0", 8, pretrained=False).eval()
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    rng = np.random.default_rng(0)
+    images = torch.randn(2 * 8 * 4, 3, 224, 224)  # 8 places of 4 views, two copies each
+    with torch.inference_mode():
+        acts = net.backbone.activations_before(images, 14).numpy()
+    acts = acts.reshape(2, 8, 4, *acts.shape[1:]).astype(np.float16)
+    labels = np.arange(8)
+    solver = SolverConfig(base_lr=0.05, lr_policy="fixed", max_iter=6, test_interval=3)
+    curves = train_top(net, acts, labels, 14, solver, rng, evaluate=lambda m: 0.5)
+    assert len(curves.loss) == 6 and curves.test_accuracy == [0.5, 0.5]
+    after = net.state_dict()
+    moved = {k for k in after if not torch.equal(after[k], before[k])}
+    assert any(k.startswith("backbone.body.net._blocks.15.") for k in moved)
+    assert any(k.startswith("head.") for k in moved)
+    assert not any(
+        k.startswith(("backbone.body.net._blocks.13.", "backbone.body.net._conv_stem"))
+        for k in moved
+    )
+    assert not any("running_" in k for k in moved)  # ImageNet statistics kept
+    top = FusedTop(net, 14).train()
+    log_p = top(torch.from_numpy(acts[0, :2].astype(np.float32)))
+    assert log_p.shape == (2, 8)
+    assert all(not m.training for m in top.modules() if isinstance(m, torch.nn.BatchNorm2d))
