@@ -119,7 +119,7 @@ def _run(args: argparse.Namespace) -> int:
     frozen = args.arch != "alexnet" and not args.fine_tune
     pooled = args.input_mode == "views_pooled"
     if args.train_blocks:
-        _check_train_blocks(args)
+        _check_train_blocks_input(args)
     if pooled and not frozen:
         raise ClassifierError(
             f"--input views_pooled needs a frozen pretrained backbone, not {args.arch}"
@@ -135,21 +135,10 @@ def _run(args: argparse.Namespace) -> int:
         from perception.classifier.feature_cache import (
             fit_head,
             fit_pooled_head,
-            place_features,
             place_log_probabilities,
         )
 
-        with tqdm(total=len(records), desc="features", unit="place", file=sys.stderr) as bar:
-            feats = place_features(
-                records,
-                args.arch,
-                args.input_mode,
-                Path(args.data) / "cache",
-                backbone=net.backbone,
-                copies=args.augment,
-                seed=args.seed,
-                progress=lambda done, total: bar.update(done - bar.n),
-            )
+        feats = _cached_features(net, records, args, "features")
         val_feats, val_true = feats[0, val_idx], labels[val_idx]
 
         def evaluate_head(head: torch.nn.Module) -> float:
@@ -182,16 +171,41 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_train_blocks(args: argparse.Namespace) -> None:
-    """--train-blocks needs efficientnet_lite0, views input, no --fine-tune, K in 1..16."""
+def _cached_features(
+    net: PlaceNet,
+    records: list[PlaceRecord],
+    args: argparse.Namespace,
+    desc: str,
+    block: int | None = None,
+) -> np.ndarray:
+    """`place_features` of the data set through `net`'s backbone (cached in DIR/cache), with
+    a progress bar: features, or with `block` the activations entering that block."""
+    from tqdm import tqdm
+
+    from perception.classifier.feature_cache import place_features
+
+    with tqdm(total=len(records), desc=desc, unit="place", file=sys.stderr) as bar:
+        return place_features(
+            records,
+            args.arch,
+            args.input_mode,
+            Path(args.data) / "cache",
+            backbone=net.backbone,
+            copies=args.augment,
+            seed=args.seed,
+            progress=lambda done, total: bar.update(done - bar.n),
+            block=block,
+        )
+
+
+def _check_train_blocks_input(args: argparse.Namespace) -> None:
+    """--train-blocks needs efficientnet_lite0, views input and no --fine-tune."""
     if args.arch != "efficientnet_lite0" or args.input_mode != "views" or args.fine_tune:
         raise ClassifierError(
             f"--train-blocks {args.train_blocks} needs --arch efficientnet_lite0 --input views "
             f"without --fine-tune, not --arch {args.arch} --input {args.input_mode}"
             + (" --fine-tune" if args.fine_tune else "")
         )
-    if not 1 <= args.train_blocks <= 16:
-        raise ClassifierError(f"--train-blocks {args.train_blocks} must be in 1..16 (or 0)")
 
 
 def _train_blocks(
@@ -208,22 +222,13 @@ def _train_blocks(
     import torch
     from tqdm import tqdm
 
-    from perception.classifier.feature_cache import place_features
     from perception.classifier.training import train_top
 
-    block = net.backbone.num_blocks - args.train_blocks
-    with tqdm(total=len(records), desc="activations", unit="place", file=sys.stderr) as bar:
-        acts = place_features(
-            records,
-            args.arch,
-            args.input_mode,
-            Path(args.data) / "cache",
-            backbone=net.backbone,
-            copies=args.augment,
-            seed=args.seed,
-            progress=lambda done, total: bar.update(done - bar.n),
-            block=block,
-        )
+    n = net.backbone.num_blocks
+    if not 1 <= args.train_blocks <= n:
+        raise ClassifierError(f"--train-blocks {args.train_blocks} must be in 1..{n} (or 0)")
+    block = n - args.train_blocks
+    acts = _cached_features(net, records, args, "activations", block)
     val_acts, val_true = acts[0, val_idx], labels[val_idx]
 
     def evaluate_top(model: torch.nn.Module) -> float:

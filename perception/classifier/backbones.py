@@ -90,8 +90,7 @@ class Backbone(nn.Module):
         return self._split().features_from(h, block)
 
     def top_prefixes(self, block: int) -> tuple[str, ...]:
-        """State-dict key prefixes (within the backbone) of blocks `block`… and the head conv:
-        the part that `--train-blocks` trains and a checkpoint then stores."""
+        """State-dict key prefixes (within the backbone) of blocks `block`… and the head conv."""
         self._split()
         blocks = tuple(f"body.net._blocks.{i}." for i in range(block, self.num_blocks))
         return (*blocks, "body.net._conv_head.", "body.net._bn1.")
@@ -195,6 +194,12 @@ class PlaceNet(nn.Module):
             if pooled
             else nn.Linear(self.backbone.feature_dim, num_classes)
         )
+
+    def trained_prefixes(self, trained_blocks: int) -> tuple[str, ...]:
+        """State-dict key prefixes of the head and of the backbone's last `trained_blocks`
+        MBConv blocks with its head conv: what `--train-blocks` trains and its model stores."""
+        first = self.backbone.num_blocks - trained_blocks
+        return ("head.", *("backbone." + p for p in self.backbone.top_prefixes(first)))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         features = self.backbone(x)

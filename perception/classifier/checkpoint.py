@@ -38,6 +38,13 @@ class ModelInfo:
     trained_blocks: int = 0
     """Last MBConv blocks of the pretrained backbone trained too and stored with the head."""
 
+    def __post_init__(self) -> None:
+        if self.trained_blocks < 0 or (self.trained_blocks and self.head_only):
+            raise ClassifierError(
+                f"trained_blocks {self.trained_blocks} with head_only {self.head_only}: a model "
+                "stores its head only, or its head and trained_blocks >= 1 blocks"
+            )
+
     @property
     def pretrained_base(self) -> bool:
         """Whether the rest of the backbone comes from the offline package's ImageNet weights."""
@@ -47,15 +54,12 @@ class ModelInfo:
 def stored_prefixes(net: PlaceNet, info: ModelInfo) -> tuple[str, ...]:
     """The state-dict key prefixes a checkpoint of `info` holds ('' = everything)."""
     if info.trained_blocks:
-        first = net.backbone.num_blocks - info.trained_blocks
-        return ("head.", *("backbone." + p for p in net.backbone.top_prefixes(first)))
+        return net.trained_prefixes(info.trained_blocks)
     return ("head.",) if info.head_only else ("",)
 
 
 def save_checkpoint(net: PlaceNet, info: ModelInfo, path: str | Path) -> None:
     """Write `net` (all of it, or only the parts `stored_prefixes` names) atomically to `path`."""
-    if info.head_only and info.trained_blocks:
-        raise ClassifierError("a checkpoint is head-only or stores trained blocks, not both")
     prefixes = stored_prefixes(net, info)
     state = {k: v for k, v in net.state_dict().items() if k.startswith(prefixes)}
     metadata = {
@@ -114,7 +118,7 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
             int(json.loads(meta.get("trained_blocks", "0"))),
         )
     except (KeyError, TypeError, ValueError) as err:
-        raise ClassifierError(f"model file {str(path)!r} has incomplete metadata: {err}") from err
+        raise ClassifierError(f"model file {str(path)!r} has bad metadata: {err}") from err
     if classes != CATEGORIES:
         raise ClassifierError(
             f"model file {str(path)!r} has classes {list(classes)}, expected {list(CATEGORIES)}"
@@ -127,12 +131,10 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
         )
     pooled = info.input_mode == "views_pooled"
     net = PlaceNet(info.arch, len(classes), pretrained=info.pretrained_base, pooled=pooled)
-    if not 0 <= info.trained_blocks <= net.backbone.num_blocks or (
-        info.trained_blocks and info.head_only
-    ):
+    if info.trained_blocks > net.backbone.num_blocks:
         raise ClassifierError(
-            f"model file {str(path)!r} has trained_blocks {info.trained_blocks} with head_only "
-            f"{info.head_only} (expected 0..{net.backbone.num_blocks}, and not head-only)"
+            f"model file {str(path)!r} has trained_blocks {info.trained_blocks}; {info.arch} "
+            f"has {net.backbone.num_blocks} blocks to train"
         )
     prefixes = stored_prefixes(net, info)
     expected = {k for k in net.state_dict() if k.startswith(prefixes)}

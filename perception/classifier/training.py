@@ -115,7 +115,7 @@ class FusedTop(nn.Module):
         super().__init__()
         self.net = net
         self.block = block
-        prefixes = ("head.", *("backbone." + p for p in net.backbone.top_prefixes(block)))
+        prefixes = net.trained_prefixes(net.backbone.num_blocks - block)
         for name, param in net.named_parameters():
             param.requires_grad_(name.startswith(prefixes))
 

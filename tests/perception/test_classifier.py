@@ -220,6 +220,12 @@ def test_a_trained_blocks_checkpoint_stores_the_top_and_refuses_a_mismatch(tmp_p
     save_file(stored, str(tmp_path / "bad.safetensors"), meta)
     with pytest.raises(ClassifierError, match="bad.safetensors.*does not fit efficientnet_lite0"):
         load_checkpoint(tmp_path / "bad.safetensors")
+    meta["trained_blocks"] = "2"
+    meta["head_only"] = "true"
+    save_file(stored, str(tmp_path / "bad.safetensors"), meta)
+    with pytest.raises(ClassifierError, match="trained_blocks 2 with head_only True"):
+        load_checkpoint(tmp_path / "bad.safetensors")
+    meta["head_only"] = "false"
     meta["trained_blocks"] = "40"
     save_file(stored, str(tmp_path / "bad.safetensors"), meta)
     with pytest.raises(ClassifierError, match="trained_blocks 40"):
