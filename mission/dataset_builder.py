@@ -90,6 +90,7 @@ class BuildOptions:
     workers: int = 1
     buildings: int = 12
     floorplans: tuple[Path, ...] = ()
+    plan_seeds: int = 1
     width: int = 320
     height: int = 240
     overwrite: bool = False
@@ -102,6 +103,7 @@ class BuildOptions:
             "seed": self.seed,
             "buildings": self.buildings,
             "floorplans": [str(p) for p in self.floorplans],
+            "plan_seeds": self.plan_seeds,
             "width": self.width,
             "height": self.height,
         }
@@ -130,15 +132,28 @@ def floorplans_in(source: str | Path) -> tuple[Path, ...]:
     return tuple(p.resolve() for p in plans)
 
 
-def plan_buildings(seed: int, n_offices: int, floorplans: Sequence[Path]) -> list[Building]:
-    """Generated offices `office:1000·seed + k` (k < n_offices) and the floor plans, each drawn
-    with seed 1000·seed + 500 + j: two seeds never share a generated building."""
+def plan_buildings(
+    seed: int, n_offices: int, floorplans: Sequence[Path], plan_seeds: int = 1
+) -> list[Building]:
+    """Generated offices `office:1000·seed + k` (k < n_offices) and each floor plan j drawn
+    `plan_seeds` times, with seeds 1000·seed + 500 + plan_seeds·j + s (s < plan_seeds): every
+    draw furnishes the plan and picks its rooms' categories anew, and two seeds never share a
+    generated building or a plan draw."""
     if n_offices < 0 or n_offices >= 500:
         raise DatasetBuildError(f"--buildings {n_offices} must be in 0..499")
     if seed < 0:
         raise DatasetBuildError(f"--seed {seed} must be >= 0")
+    if plan_seeds < 1 or plan_seeds * len(floorplans) > 500:
+        raise DatasetBuildError(
+            f"--plan-seeds {plan_seeds} must be >= 1 and at most 500 draws in all "
+            f"({len(floorplans)} floor plans)"
+        )
     offices = [Building(f"office:{1000 * seed + k}", 0) for k in range(n_offices)]
-    plans = [Building(f"floorplan:{p}", 1000 * seed + 500 + j) for j, p in enumerate(floorplans)]
+    plans = [
+        Building(f"floorplan:{p}", 1000 * seed + 500 + plan_seeds * j + s)
+        for j, p in enumerate(floorplans)
+        for s in range(plan_seeds)
+    ]
     buildings = offices + plans
     if not buildings:
         raise DatasetBuildError("no buildings: give --buildings > 0 or some --floorplans")
@@ -442,7 +457,9 @@ def build_dataset(
         raise DatasetBuildError(f"--workers {options.workers} must be > 0")
     if options.width < 32 or options.height < 24:
         raise DatasetBuildError(f"image size {options.width}x{options.height} is below 32x24")
-    buildings = plan_buildings(options.seed, options.buildings, options.floorplans)
+    buildings = plan_buildings(
+        options.seed, options.buildings, options.floorplans, options.plan_seeds
+    )
     done = _prepare_out_dir(options)
     worlds = [load_building(b) for b in buildings]
     rng = np.random.default_rng(np.random.SeedSequence([options.seed, 0x5E7]))

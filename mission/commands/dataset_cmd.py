@@ -32,6 +32,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="a folder of plans, plan .png files separated by commas, or 'none' "
         f"(default: {DEFAULT_FLOORPLANS} when it exists, else none)",
     )
+    b.add_argument(
+        "--plan-seeds",
+        type=int,
+        default=1,
+        help="draws of each floor plan, each furnished and categorised anew (1)",
+    )
     b.add_argument("--width", type=int, default=320, help="image width [px] (320)")
     b.add_argument("--height", type=int, default=240, help="image height [px] (240)")
     b.add_argument("--overwrite", action="store_true", help="replace a non-empty --out")
@@ -55,6 +61,7 @@ def _build(args: argparse.Namespace) -> int:
         workers=args.workers,
         buildings=args.buildings,
         floorplans=plans,
+        plan_seeds=args.plan_seeds,
         width=args.width,
         height=args.height,
         overwrite=args.overwrite,

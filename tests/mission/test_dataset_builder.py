@@ -89,6 +89,23 @@ def test_plan_spreads_places_and_refuses_impossible_counts() -> None:
         plan_places(buildings, worlds, 100_000, np.random.default_rng(0))
 
 
+def test_plan_seeds_draw_each_plan_several_times_without_overlap() -> None:
+    plans = (Path("a.png"), Path("b.png"))
+    once = plan_buildings(2, 1, plans)
+    assert [b.seed for b in once] == [0, 2500, 2501]
+    thrice = plan_buildings(2, 1, plans, plan_seeds=3)
+    assert [(Path(b.spec.split(":", 1)[1]).name, b.seed) for b in thrice[1:]] == [
+        ("a.png", 2500), ("a.png", 2501), ("a.png", 2502),
+        ("b.png", 2503), ("b.png", 2504), ("b.png", 2505),
+    ]  # fmt: skip
+    assert {b.seed for b in plan_buildings(3, 0, plans, 250)}.isdisjoint(
+        {b.seed for b in plan_buildings(2, 0, plans, 250)}
+    )
+    for bad in (0, 251):
+        with pytest.raises(DatasetBuildError, match=f"--plan-seeds {bad} "):
+            plan_buildings(2, 1, plans, plan_seeds=bad)
+
+
 def test_doorway_places_stand_in_a_door() -> None:
     """A doorway place is within DOORWAY_PLACE_RADIUS_M of a door's centre (plus the half-cell
     jitter), not anywhere in the world's 1 m doorway zone."""
