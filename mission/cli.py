@@ -11,6 +11,7 @@ from mapping.errors import MappingError
 from mission.commands import (
     classify_cmd,
     dataset_cmd,
+    ensemble_cmd,
     evaluate_cmd,
     map_log_cmd,
     replay_cmd,
@@ -34,6 +35,7 @@ _COMMANDS = (
     segment_cmd,
     dataset_cmd,
     train_cmd,
+    ensemble_cmd,
     classify_cmd,
     evaluate_cmd,
     tree_cmd,

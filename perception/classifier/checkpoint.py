@@ -3,13 +3,15 @@
 The header's metadata records the format version, class names, architecture, input mode,
 preprocessing, and whether the file holds the whole network, or only the head (and the last
 `trained_blocks` blocks of the backbone, with its head conv) on top of the pretrained backbone
-that the offline packages supply.
+that the offline packages supply, or an ensemble of such tops (`ensemble_blocks`, one entry per
+member, see perception.classifier.ensemble).
 """
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -18,6 +20,7 @@ from safetensors.torch import load_file, save_file
 
 from perception.categories import CATEGORIES
 from perception.classifier.backbones import ARCHITECTURES, PlaceNet, Preprocessing
+from perception.classifier.ensemble import PlaceEnsemble
 from perception.errors import ClassifierError
 
 FORMAT = "semantic-explorer/place-classifier/1"
@@ -37,6 +40,8 @@ class ModelInfo:
     head_only: bool
     trained_blocks: int = 0
     """Last MBConv blocks of the pretrained backbone trained too and stored with the head."""
+    ensemble_blocks: tuple[int, ...] = ()
+    """For an ensemble (PlaceEnsemble): each member's trained blocks; () for one network."""
 
     def __post_init__(self) -> None:
         if self.trained_blocks < 0 or (self.trained_blocks and self.head_only):
@@ -44,21 +49,31 @@ class ModelInfo:
                 f"trained_blocks {self.trained_blocks} with head_only {self.head_only}: a model "
                 "stores its head only, or its head and trained_blocks >= 1 blocks"
             )
+        if self.ensemble_blocks and (
+            self.head_only or self.trained_blocks or self.input_mode != "views"
+        ):
+            raise ClassifierError(
+                f"ensemble_blocks {list(self.ensemble_blocks)} with head_only {self.head_only}, "
+                f"trained_blocks {self.trained_blocks}, input {self.input_mode!r}: an ensemble "
+                "has views input and its members' blocks only"
+            )
 
     @property
     def pretrained_base(self) -> bool:
         """Whether the rest of the backbone comes from the offline package's ImageNet weights."""
-        return self.head_only or self.trained_blocks > 0
+        return self.head_only or self.trained_blocks > 0 or bool(self.ensemble_blocks)
 
 
-def stored_prefixes(net: PlaceNet, info: ModelInfo) -> tuple[str, ...]:
+def stored_prefixes(net: PlaceNet | PlaceEnsemble, info: ModelInfo) -> tuple[str, ...]:
     """The state-dict key prefixes a checkpoint of `info` holds ('' = everything)."""
+    if isinstance(net, PlaceEnsemble):
+        return net.stored_prefixes()
     if info.trained_blocks:
         return net.trained_prefixes(info.trained_blocks)
     return ("head.",) if info.head_only else ("",)
 
 
-def save_checkpoint(net: PlaceNet, info: ModelInfo, path: str | Path) -> None:
+def save_checkpoint(net: PlaceNet | PlaceEnsemble, info: ModelInfo, path: str | Path) -> None:
     """Write `net` (all of it, or only the parts `stored_prefixes` names) atomically to `path`."""
     prefixes = stored_prefixes(net, info)
     state = {k: v for k, v in net.state_dict().items() if k.startswith(prefixes)}
@@ -70,6 +85,7 @@ def save_checkpoint(net: PlaceNet, info: ModelInfo, path: str | Path) -> None:
         "preprocessing": json.dumps(asdict(info.preprocessing)),
         "head_only": json.dumps(info.head_only),
         "trained_blocks": json.dumps(info.trained_blocks),
+        "ensemble_blocks": json.dumps(list(info.ensemble_blocks)),
     }
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -85,7 +101,7 @@ def _read_metadata(path: Path) -> dict[str, str]:
         return dict(handle.metadata() or {})
 
 
-def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
+def load_checkpoint(path: str | Path) -> tuple[PlaceNet | PlaceEnsemble, ModelInfo]:
     """Read a checkpoint written by `save_checkpoint`; the network is returned in eval mode.
 
     Raises ClassifierError naming the file for a missing or corrupt file, another format, an
@@ -116,6 +132,7 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
             prep,
             json.loads(meta["head_only"]),
             int(json.loads(meta.get("trained_blocks", "0"))),
+            tuple(int(k) for k in json.loads(meta.get("ensemble_blocks", "[]"))),
         )
     except (KeyError, TypeError, ValueError) as err:
         raise ClassifierError(f"model file {str(path)!r} has bad metadata: {err}") from err
@@ -129,13 +146,7 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
         raise ClassifierError(
             f"model file {str(path)!r} has unknown input mode {info.input_mode!r}"
         )
-    pooled = info.input_mode == "views_pooled"
-    net = PlaceNet(info.arch, len(classes), pretrained=info.pretrained_base, pooled=pooled)
-    if info.trained_blocks > net.backbone.num_blocks:
-        raise ClassifierError(
-            f"model file {str(path)!r} has trained_blocks {info.trained_blocks}; {info.arch} "
-            f"has {net.backbone.num_blocks} blocks to train"
-        )
+    net = _network_for(info, path)
     prefixes = stored_prefixes(net, info)
     expected = {k for k in net.state_dict() if k.startswith(prefixes)}
     if set(tensors) != expected:
@@ -152,3 +163,60 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet, ModelInfo]:
             f"model file {str(path)!r} does not fit {info.arch}: {first}"
         ) from err
     return net.eval(), info
+
+
+def _network_for(info: ModelInfo, path: Path) -> PlaceNet | PlaceEnsemble:
+    """The network a checkpoint of `info` fills, its pretrained parts already loaded."""
+    if info.ensemble_blocks:
+        if info.arch != "efficientnet_lite0":
+            raise ClassifierError(
+                f"model file {str(path)!r} is an ensemble of {info.arch}; only "
+                "efficientnet_lite0 members can share a backbone"
+            )
+        try:
+            return PlaceEnsemble(info.arch, len(info.classes), info.ensemble_blocks)
+        except ClassifierError as err:
+            raise ClassifierError(f"model file {str(path)!r}: {err}") from err
+    pooled = info.input_mode == "views_pooled"
+    net = PlaceNet(info.arch, len(info.classes), pretrained=info.pretrained_base, pooled=pooled)
+    if info.trained_blocks > net.backbone.num_blocks:
+        raise ClassifierError(
+            f"model file {str(path)!r} has trained_blocks {info.trained_blocks}; {info.arch} "
+            f"has {net.backbone.num_blocks} blocks to train"
+        )
+    return net
+
+
+def combine_checkpoints(paths: Sequence[str | Path]) -> tuple[PlaceEnsemble, ModelInfo]:
+    """One ensemble of two or more `train --train-blocks` checkpoints (efficientnet_lite0,
+    `views` input), each member keeping its trained blocks and head; the files are unchanged.
+
+    Raises ClassifierError naming a file that cannot be a member.
+    """
+    if len(paths) < 2:
+        raise ClassifierError(f"an ensemble needs 2 or more model files, got {len(paths)}")
+    loaded = [load_checkpoint(p) for p in paths]
+    for path, (net, info) in zip(paths, loaded, strict=True):
+        if not (
+            isinstance(net, PlaceNet)
+            and info.trained_blocks
+            and info.arch == "efficientnet_lite0"
+            and info.input_mode == "views"
+        ):
+            raise ClassifierError(
+                f"model file {str(path)!r} is not an efficientnet_lite0 views model with trained "
+                "blocks (train --train-blocks); only those share a backbone in an ensemble"
+            )
+    first = loaded[0][1]
+    ensemble = PlaceEnsemble(first.arch, len(first.classes), [i.trained_blocks for _, i in loaded])
+    for member, (net, _) in zip(ensemble.members, loaded, strict=True):
+        member.load_state_dict(net.state_dict())
+    info = ModelInfo(
+        first.arch,
+        "views",
+        first.classes,
+        first.preprocessing,
+        head_only=False,
+        ensemble_blocks=ensemble.member_blocks,
+    )
+    return ensemble.eval(), info

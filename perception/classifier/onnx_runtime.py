@@ -11,10 +11,11 @@ import torch
 
 from perception.classifier.backbones import PlaceNet
 from perception.classifier.checkpoint import ModelInfo
+from perception.classifier.ensemble import PlaceEnsemble
 from perception.errors import ClassifierError
 
 
-def export_onnx(net: PlaceNet, info: ModelInfo, path: str | Path) -> Path:
+def export_onnx(net: PlaceNet | PlaceEnsemble, info: ModelInfo, path: str | Path) -> Path:
     """Write `net` as ONNX (input "images" (N, 3, S, S), output "logits" (N, 8), or (1, 8)
     for a pooled head over one place's N views) atomically."""
     path = Path(path)
@@ -36,7 +37,9 @@ def export_onnx(net: PlaceNet, info: ModelInfo, path: str | Path) -> Path:
     return path
 
 
-def open_session(net: PlaceNet, info: ModelInfo, checkpoint: Path, threads: int) -> Any:
+def open_session(
+    net: PlaceNet | PlaceEnsemble, info: ModelInfo, checkpoint: Path, threads: int
+) -> Any:
     """An onnxruntime session for the checkpoint. The ONNX export lives in the user's cache
     ($XDG_CACHE_HOME or ~/.cache, /semantic-explorer), named by a digest of the checkpoint's
     bytes, so it never lands in the source tree and a changed checkpoint is exported anew."""

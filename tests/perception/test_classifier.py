@@ -11,7 +11,12 @@ import torch
 
 from perception.categories import CATEGORIES
 from perception.classifier.backbones import ARCHITECTURES, PlaceNet
-from perception.classifier.checkpoint import ModelInfo, load_checkpoint, save_checkpoint
+from perception.classifier.checkpoint import (
+    ModelInfo,
+    combine_checkpoints,
+    load_checkpoint,
+    save_checkpoint,
+)
 from perception.classifier.classifier import Classification, PlaceClassifier, fuse_views
 from perception.errors import ClassifierError
 
@@ -229,4 +234,76 @@ def test_a_trained_blocks_checkpoint_stores_the_top_and_refuses_a_mismatch(tmp_p
     meta["trained_blocks"] = "40"
     save_file(stored, str(tmp_path / "bad.safetensors"), meta)
     with pytest.raises(ClassifierError, match="trained_blocks 40"):
+        load_checkpoint(tmp_path / "bad.safetensors")
+
+
+def _top_model(tmp_path: Path, name: str, blocks: int, seed: int) -> Path:
+    """An efficientnet_lite0 `--train-blocks` checkpoint whose top differs from the package's."""
+    torch.manual_seed(seed)
+    net = PlaceNet("efficientnet_lite0", len(CATEGORIES), pretrained=True)
+    with torch.no_grad():
+        net.backbone.body.net._blocks[15]._project_conv.weight.mul_(1.0 + 0.5 * seed)
+    info = ModelInfo(
+        "efficientnet_lite0",
+        "views",
+        CATEGORIES,
+        ARCHITECTURES["efficientnet_lite0"],
+        head_only=False,
+        trained_blocks=blocks,
+    )
+    path = tmp_path / name
+    save_checkpoint(net, info, path)
+    return path
+
+
+def test_an_ensemble_averages_its_members_and_round_trips(tmp_path: Path) -> None:
+    from safetensors.torch import load_file
+
+    paths = [
+        _top_model(tmp_path, "a.safetensors", 2, 1),
+        _top_model(tmp_path, "b.safetensors", 3, 2),
+    ]
+    ensemble, info = combine_checkpoints(paths)
+    assert info.ensemble_blocks == (2, 3) and info.pretrained_base and not info.trained_blocks
+    assert ensemble.first_block == 13  # blocks 0..12 are the package's in both members
+    save_checkpoint(ensemble, info, tmp_path / "ens.safetensors")
+    stored = load_file(str(tmp_path / "ens.safetensors"))
+    assert any(k.startswith("members.1.backbone.body.net._blocks.13.") for k in stored)
+    assert not any(k.startswith("members.0.backbone.body.net._blocks.13.") for k in stored)
+    loaded, loaded_info = load_checkpoint(tmp_path / "ens.safetensors")
+    assert loaded_info == info
+    x = torch.randn(3, 3, 224, 224)
+    with torch.inference_mode():
+        members = [load_checkpoint(p)[0](x).log_softmax(dim=1) for p in paths]
+        expected = torch.stack(members).mean(dim=0)
+        torch.testing.assert_close(loaded(x), expected, atol=1e-5, rtol=1e-5)
+    # the classifier fuses the ensemble's per-view log-probabilities over the views
+    views = _rng_views(8, seed=4)
+    a = PlaceClassifier(tmp_path / "ens.safetensors").classify(views=views).probabilities
+    b = PlaceClassifier(tmp_path / "ens.safetensors", runtime="onnx").classify(views=views)
+    np.testing.assert_allclose(a, b.probabilities, atol=1e-4)
+
+
+def test_an_ensemble_refuses_unfit_members_and_bad_metadata(
+    tmp_path: Path, head_checkpoint: Path
+) -> None:
+    from safetensors import safe_open
+    from safetensors.torch import load_file, save_file
+
+    top = _top_model(tmp_path, "top.safetensors", 2, 1)
+    with pytest.raises(ClassifierError, match="head.safetensors.*is not an efficientnet_lite0"):
+        combine_checkpoints([top, head_checkpoint])
+    with pytest.raises(ClassifierError, match="2 or more model files, got 1"):
+        combine_checkpoints([top])
+    ensemble, info = combine_checkpoints([top, top])
+    save_checkpoint(ensemble, info, tmp_path / "ens.safetensors")
+    stored = load_file(str(tmp_path / "ens.safetensors"))
+    with safe_open(str(tmp_path / "ens.safetensors"), framework="pt") as handle:
+        meta = dict(handle.metadata())
+    for blocks, message in (("[2]", "needs 2 or more members"), ("[2, 3]", "does not fit")):
+        save_file(stored, str(tmp_path / "bad.safetensors"), {**meta, "ensemble_blocks": blocks})
+        with pytest.raises(ClassifierError, match=f"bad.safetensors.*{message}"):
+            load_checkpoint(tmp_path / "bad.safetensors")
+    save_file(stored, str(tmp_path / "bad.safetensors"), {**meta, "trained_blocks": "2"})
+    with pytest.raises(ClassifierError, match=r"ensemble_blocks \[2, 2\] with .*trained_blocks 2"):
         load_checkpoint(tmp_path / "bad.safetensors")
