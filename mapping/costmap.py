@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
+from mapping.distance import distance_to_false
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 
@@ -101,15 +101,12 @@ def build_costmap(
     occupied = _mask(occupied, "occupied", geometry)
     unknown = _mask(unknown, "unknown", geometry)
     res = geometry.resolution_m
-    if occupied.any():
-        clearance = ndimage.distance_transform_edt(~occupied) * res
-    else:
-        clearance = np.full(geometry.shape, np.inf)
+    clearance = distance_to_false(~occupied) * res  # +inf everywhere without obstacles
     lethal = occupied | (clearance <= p.inflation_radius_m + 1e-9)
     if p.unknown_is_lethal:
         lethal |= unknown
         if p.unknown_margin_m > 0.0 and unknown.any():
-            lethal |= ndimage.distance_transform_edt(~unknown) * res <= p.unknown_margin_m + 1e-9
+            lethal |= distance_to_false(~unknown) * res <= p.unknown_margin_m + 1e-9
     cost = np.ones(geometry.shape, dtype=np.float64)
     if p.wall_cost_scale > 0.0:
         beyond = np.maximum(clearance - p.inflation_radius_m, 0.0)

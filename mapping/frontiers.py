@@ -18,6 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from mapping.costmap import CostMap
+from mapping.distance import distance_to_false
 from mapping.errors import MappingError, NoFrontierError
 from mapping.geometry import GridGeometry
 
@@ -218,7 +219,7 @@ def find_frontiers(
         c1 = min(geo.width, int(cells[:, 1].max()) + 1 + r_cells)
         cluster = np.zeros((r1 - r0, c1 - c0), dtype=bool)
         cluster[cells[:, 0] - r0, cells[:, 1] - c0] = True
-        near = ndimage.distance_transform_edt(~cluster) <= r_cells
+        near = distance_to_false(~cluster) <= r_cells
         cand = near & ok[r0:r1, c0:c1]
         if not cand.any():
             continue

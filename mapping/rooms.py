@@ -11,10 +11,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy import ndimage
 from skimage.segmentation import watershed
 
+from mapping.distance import distance_to_false
 from mapping.errors import MappingError
 
 _EIGHT = np.ones((3, 3), dtype=bool)
@@ -74,7 +76,7 @@ def segment_rooms(
     # ipa erodes once before the distance transform, so one-pixel gaps in walls stay closed.
     open_space = free | _clutter(free, int(round(p.max_clutter_area_m2 / cell_area)))
     eroded = ndimage.binary_erosion(open_space, structure=_EIGHT)
-    dist_m = ndimage.distance_transform_edt(eroded) * resolution_m
+    dist_m = distance_to_false(eroded) * resolution_m
     seeds = _hierarchical_seeds(dist_m, p, cell_area)
     labels = watershed(-dist_m, markers=seeds, mask=free, connectivity=2).astype(np.int32)
     return _label_leftovers(labels, free, int(round(p.min_segment_area_m2 / cell_area)))
@@ -97,65 +99,129 @@ def _clutter(free: np.ndarray, max_cells: int) -> np.ndarray:
 def _hierarchical_seeds(
     dist_m: np.ndarray, p: RoomSegmentationParams, cell_area_m2: float
 ) -> np.ndarray:
-    """Seed blobs: walk thresholds from low to high and split a blob into its children wherever
-    at least two children are large enough to be rooms of their own.
+    """(H, W) int32 seed blobs numbered from 1 (0 elsewhere) from the threshold hierarchy of
+    the distance map `dist_m` [m].
 
-    Each blob is carried as (bounding-box slices, bool mask of that box) so a level costs work
-    proportional to the blobs' area, not the map's.
+    The blobs of a threshold t are the 8-connected components of dist_m > t; walking the
+    thresholds from low to high, a blob stays in play while it has min_room_area_m2 at the
+    lowest threshold and split_min_core_m2 at every higher one, and a blob in play none of whose
+    children is (it vanishes or crumbles into pieces too small to be rooms) is a seed, with
+    its cells at its own threshold. The whole component tree comes from one union-find pass
+    from the highest threshold down (`_seed_kernel`).
     """
     thresholds = np.arange(p.min_threshold_m, p.max_threshold_m + 1e-9, p.threshold_step_m)
     min_core = max(1, int(round(p.split_min_core_m2 / cell_area_m2)))
     min_room = max(1, int(round(p.min_room_area_m2 / cell_area_m2)))
-    seeds = np.zeros(dist_m.shape, dtype=np.int32)
-    active = _blobs(dist_m > thresholds[0], (0, 0), min_room)
-    final: list[_Blob] = []
-    for t in thresholds[1:]:
-        if not active:
-            break
-        next_active: list[_Blob] = []
-        for blob in active:
-            level = (dist_m[blob.rows, blob.cols] > t) & blob.mask
-            children = _blobs(level, (blob.rows.start, blob.cols.start), min_core)
-            if len(children) >= 2:
-                next_active += children
-            elif len(children) == 1:
-                # shrinking without splitting: follow the core upwards (watershed regrows it).
-                next_active.append(children[0])
-            else:
-                final.append(blob)
-        active = next_active
-    final += active
-    for i, blob in enumerate(final, start=1):
-        seeds[blob.rows, blob.cols][blob.mask] = i
-    return seeds
+    # A cell lies in the blobs of threshold k exactly when k < its level.
+    level = np.searchsorted(thresholds, dist_m, side="left").astype(np.int64)
+    return _seed_kernel(level, len(thresholds), min_room, min_core)
 
 
-@dataclass(frozen=True)
-class _Blob:
-    rows: slice
-    cols: slice
-    mask: np.ndarray  # bool, shape of the (rows, cols) box
+@numba.njit(cache=True)
+def _find(parent: np.ndarray, i: int) -> int:  # pragma: no cover - compiled
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
 
 
-def _blobs(mask: np.ndarray, offset: tuple[int, int], min_cells: int) -> list[_Blob]:
-    """8-connected components of `mask` with at least `min_cells` cells, in parent coordinates."""
-    lab, n = ndimage.label(mask, structure=_EIGHT)
-    if n == 0:
-        return []
-    sizes = np.bincount(lab.ravel(), minlength=n + 1)
-    out: list[_Blob] = []
-    for i, sl in enumerate(ndimage.find_objects(lab), start=1):
-        if sl is None or sizes[i] < min_cells:
-            continue
-        r, c = sl
-        out.append(
-            _Blob(
-                slice(r.start + offset[0], r.stop + offset[0]),
-                slice(c.start + offset[1], c.stop + offset[1]),
-                lab[sl] == i,
-            )
-        )
-    return out
+@numba.njit(cache=True)
+def _seed_kernel(
+    level: np.ndarray, n_levels: int, min_room: int, min_core: int
+) -> np.ndarray:  # pragma: no cover - compiled
+    """Seeds of `_hierarchical_seeds` from the cells' levels ((H, W) int64, 0..n_levels)."""
+    h, w = level.shape
+    flat = level.ravel()
+    n = h * w
+    # Cells bucketed by level.
+    counts = np.zeros(n_levels + 2, dtype=np.int64)
+    for i in range(n):
+        counts[flat[i] + 1] += 1
+    first = np.cumsum(counts)
+    by_level = np.empty(n, dtype=np.int64)
+    fill = first.copy()
+    for i in range(n):
+        by_level[fill[flat[i]]] = i
+        fill[flat[i]] += 1
+    parent = np.full(n, -1, dtype=np.int64)  # -1: not in the blobs of this threshold yet
+    size = np.zeros(n, dtype=np.int64)
+    node_of_root = np.full(n, -1, dtype=np.int64)
+    cell_node = np.full(n, -1, dtype=np.int64)
+    # The component tree: one node per blob per threshold, children before parents.
+    node_level: list[int] = []
+    node_size: list[int] = []
+    node_rep: list[int] = []
+    node_parent: list[int] = []
+    roots = np.empty(0, dtype=np.int64)
+    below = np.empty(0, dtype=np.int64)  # the nodes of the threshold above
+    for k in range(n_levels - 1, -1, -1):
+        lo, hi = first[k + 1], first[k + 2]
+        for j in range(lo, hi):
+            c = by_level[j]
+            parent[c] = c
+            size[c] = 1
+        for j in range(lo, hi):
+            c = by_level[j]
+            r, col = c // w, c % w
+            for dr in range(-1, 2):
+                for dc in range(-1, 2):
+                    nr, nc = r + dr, col + dc
+                    if (dr == 0 and dc == 0) or nr < 0 or nr >= h or nc < 0 or nc >= w:
+                        continue
+                    nb = nr * w + nc
+                    if parent[nb] < 0:
+                        continue
+                    a, b = _find(parent, c), _find(parent, nb)
+                    if a != b:
+                        if size[a] < size[b]:
+                            a, b = b, a
+                        parent[b] = a
+                        size[a] += size[b]
+        candidates = np.concatenate((roots, by_level[lo:hi]))
+        keep = np.zeros(candidates.size, dtype=np.bool_)
+        for j in range(candidates.size):
+            keep[j] = parent[candidates[j]] == candidates[j]
+        roots = candidates[keep]
+        here = np.empty(roots.size, dtype=np.int64)
+        for j in range(roots.size):
+            here[j] = len(node_size)
+            node_of_root[roots[j]] = here[j]
+            node_level.append(k)
+            node_size.append(size[roots[j]])
+            node_rep.append(roots[j])
+            node_parent.append(-1)
+        for child in below:
+            node_parent[child] = node_of_root[_find(parent, node_rep[child])]
+        for j in range(lo, hi):
+            c = by_level[j]
+            cell_node[c] = node_of_root[_find(parent, c)]
+        below = here
+    # In play: the lowest threshold's blobs of min_room cells, then children of min_core.
+    n_nodes = len(node_size)
+    in_play = np.zeros(n_nodes, dtype=np.bool_)
+    has_child_in_play = np.zeros(n_nodes, dtype=np.bool_)
+    for m in range(n_nodes - 1, -1, -1):
+        if node_level[m] == 0:
+            in_play[m] = node_size[m] >= min_room
+        else:
+            up = node_parent[m]
+            in_play[m] = in_play[up] and node_size[m] >= min_core
+            if in_play[m]:
+                has_child_in_play[up] = True
+    # A seed's label passes down to the blobs below it; parents come before their children.
+    label = np.zeros(n_nodes, dtype=np.int32)
+    seeds_found = 0
+    for m in range(n_nodes - 1, -1, -1):
+        if in_play[m] and not has_child_in_play[m]:
+            seeds_found += 1
+            label[m] = seeds_found
+        elif not in_play[m] and node_level[m] > 0:
+            label[m] = label[node_parent[m]]
+    seeds = np.zeros(n, dtype=np.int32)
+    for c in range(n):
+        if cell_node[c] >= 0:
+            seeds[c] = label[cell_node[c]]
+    return seeds.reshape(h, w)
 
 
 def _label_leftovers(labels: np.ndarray, free: np.ndarray, min_cells: int) -> np.ndarray:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from mapping.distance import distance_to_false
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry, Pose2D
 from perception.categories import CATEGORIES
@@ -210,7 +211,7 @@ def doorway_zones(rooms: np.ndarray, radius_m: float, resolution_m: float) -> np
         window = rooms[rows, cols]
         for room_id in np.unique(window[here]):
             edge = here & (window == room_id)
-            near = ndimage.distance_transform_edt(~edge) * resolution_m
+            near = distance_to_false(~edge) * resolution_m
             zones[rows, cols] |= (window == room_id) & (near <= radius_m)
     return zones
 

@@ -7,9 +7,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from mapping.errors import MappingError
-from mapping.rooms import ground_truth_rooms, score_segmentation, segment_rooms
+from mapping.rooms import (
+    RoomSegmentationParams,
+    _hierarchical_seeds,
+    ground_truth_rooms,
+    score_segmentation,
+    segment_rooms,
+)
 
 PLANS = (
     "Freiburg52_scan", "Freiburg79_scan", "lab_a_scan", "lab_b_scan", "lab_c_scan",
@@ -95,3 +102,72 @@ def test_shared_plans_without_furniture(shared_data: Path) -> None:
 def test_shared_plans_with_furniture(shared_data: Path) -> None:
     p, r = _scores(shared_data / "floorplans", "_furnitures")
     assert p >= 0.75 and r >= 0.75, (p, r)
+
+
+def _reference_seeds(dist_m: np.ndarray, p: RoomSegmentationParams, cell_m2: float) -> np.ndarray:
+    """The threshold hierarchy written out level by level: label the blobs in play again at
+    every threshold (what `_hierarchical_seeds` computes in one union-find pass)."""
+    eight = np.ones((3, 3), bool)
+    thresholds = np.arange(p.min_threshold_m, p.max_threshold_m + 1e-9, p.threshold_step_m)
+    min_core = max(1, int(round(p.split_min_core_m2 / cell_m2)))
+    min_room = max(1, int(round(p.min_room_area_m2 / cell_m2)))
+
+    def blobs(mask: np.ndarray, min_cells: int) -> list[np.ndarray]:
+        lab, n = ndimage.label(mask, structure=eight)
+        return [lab == i for i in range(1, n + 1) if np.count_nonzero(lab == i) >= min_cells]
+
+    active = blobs(dist_m > thresholds[0], min_room)
+    final: list[np.ndarray] = []
+    for t in thresholds[1:]:
+        next_active: list[np.ndarray] = []
+        for blob in active:
+            children = blobs((dist_m > t) & blob, min_core)
+            if children:
+                next_active += children
+            else:
+                final.append(blob)
+        active = next_active
+    seeds = np.zeros(dist_m.shape, np.int32)
+    for i, blob in enumerate(final + active, start=1):
+        seeds[blob] = i
+    return seeds
+
+
+def _same_partition(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two label images split the same cells into the same parts (numbers aside)."""
+    if not np.array_equal(a > 0, b > 0):
+        return False
+    pairs = {(int(x), int(y)) for x, y in zip(a[a > 0], b[b > 0], strict=True)}
+    return len(pairs) == len(np.unique(a[a > 0])) == len(np.unique(b[b > 0]))
+
+
+def _distance_map(free: np.ndarray, res_m: float) -> np.ndarray:
+    eroded = ndimage.binary_erosion(free, np.ones((3, 3), bool))
+    return ndimage.distance_transform_edt(eroded) * res_m
+
+
+@pytest.mark.parametrize("plan", ["Freiburg79_scan", "lab_a_scan", "office_a"])
+def test_seeds_match_the_level_by_level_hierarchy_on_real_plans(
+    shared_data: Path, plan: str
+) -> None:
+    free = cv2.imread(str(shared_data / "floorplans" / f"{plan}.png"), cv2.IMREAD_GRAYSCALE) > 200
+    p = RoomSegmentationParams()
+    dist = _distance_map(free, 0.05)
+    seeds = _hierarchical_seeds(dist, p, 0.05 * 0.05)
+    assert seeds.max() >= 10  # rooms found, not an empty answer on both sides
+    assert _same_partition(seeds, _reference_seeds(dist, p, 0.05 * 0.05))
+
+
+def test_seeds_match_the_level_by_level_hierarchy_on_random_rooms() -> None:
+    rng = np.random.default_rng(3)
+    p = RoomSegmentationParams()
+    for _ in range(5):
+        free = np.zeros((120, 160), bool)
+        for _ in range(6):  # overlapping rectangles: rooms, corridors and narrow necks
+            r, c = rng.integers(0, 100), rng.integers(0, 140)
+            free[r : r + rng.integers(8, 60), c : c + rng.integers(8, 60)] = True
+        free &= rng.random(free.shape) > 0.002  # specks of clutter
+        dist = _distance_map(free, 0.05)
+        assert _same_partition(
+            _hierarchical_seeds(dist, p, 0.0025), _reference_seeds(dist, p, 0.0025)
+        )
