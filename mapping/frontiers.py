@@ -12,6 +12,7 @@ import functools
 import math
 from dataclasses import dataclass, replace
 
+import numba
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import coo_matrix
@@ -257,24 +258,51 @@ def information_gain_m2(
     unknown, occupied = _masks(unknown, occupied)
     res = geometry.resolution_m
     dx, dy = _sweep_offsets_m(res, range_m)
-    # GridGeometry.world_to_cell and .contains, spelt out: their stacked (..., 2) result
-    # doubles the cost of this call, made for every frontier of every decision.
-    col = np.floor((goal_xy_m[0] + dx - geometry.origin_x_m) / res).astype(np.int64)
-    row = np.floor((goal_xy_m[1] + dy - geometry.origin_y_m) / res).astype(np.int64)
-    inside = (row >= 0) & (row < geometry.height) & (col >= 0) & (col < geometry.width)
-    r = np.where(inside, row, 0)
-    c = np.where(inside, col, 0)
-    blocked = ~inside | occupied[r, c]
-    visible = ~np.logical_or.accumulate(blocked, axis=1)
-    seen = visible & unknown[r, c]
-    if not seen.any():  # also a range under half a cell, which samples nothing
+    if dx.size == 0:  # a range under half a cell samples nothing
         return 0.0
-    # Count distinct cells in the sweep's window (a few hundred cells a side).
-    r0, c0 = int(row.min()), int(col.min())
-    span = int(col.max()) - c0 + 1
-    window = np.zeros((int(row.max()) - r0 + 1) * span, dtype=bool)
-    window[(row[seen] - r0) * span + (col[seen] - c0)] = True
-    return float(np.count_nonzero(window) * res * res)
+    cells = _swept_unknown_cells(
+        goal_xy_m[0], goal_xy_m[1], dx, dy, geometry.origin_x_m, geometry.origin_y_m, res,
+        unknown, occupied,
+    )  # fmt: skip
+    return float(cells * res * res)
+
+
+@numba.njit(cache=True)
+def _swept_unknown_cells(
+    x_m: float,
+    y_m: float,
+    dx: np.ndarray,
+    dy: np.ndarray,
+    origin_x_m: float,
+    origin_y_m: float,
+    res: float,
+    unknown: np.ndarray,
+    occupied: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """How many distinct unknown cells the rays (dx, dy: (rays, samples) offsets [m] from
+    (x_m, y_m)) reach before their first occupied cell or the grid's edge."""
+    h, w = unknown.shape
+    n_rays, n_samples = dx.shape
+    rows = np.empty((n_rays, n_samples), dtype=np.int64)
+    cols = np.empty((n_rays, n_samples), dtype=np.int64)
+    for i in range(n_rays):
+        for j in range(n_samples):
+            cols[i, j] = math.floor((x_m + dx[i, j] - origin_x_m) / res)
+            rows[i, j] = math.floor((y_m + dy[i, j] - origin_y_m) / res)
+    r0, c0 = rows.min(), cols.min()
+    span = cols.max() - c0 + 1
+    counted = np.zeros((rows.max() - r0 + 1) * span, dtype=np.bool_)
+    n = 0
+    for i in range(n_rays):
+        for j in range(n_samples):
+            r, c = rows[i, j], cols[i, j]
+            if r < 0 or r >= h or c < 0 or c >= w or occupied[r, c]:
+                break
+            k = (r - r0) * span + (c - c0)
+            if unknown[r, c] and not counted[k]:
+                counted[k] = True
+                n += 1
+    return n
 
 
 @functools.lru_cache(maxsize=4)
