@@ -233,21 +233,31 @@ def _label_leftovers(labels: np.ndarray, free: np.ndarray, min_cells: int) -> np
     sizes = np.bincount(comp.ravel(), minlength=n + 1)
     keep = np.flatnonzero(sizes >= min_cells)
     keep = keep[keep > 0]
-    offset = int(labels.max())
-    for k, c in enumerate(keep, start=1):
-        labels[comp == c] = offset + k
+    new_label = np.zeros(n + 1, dtype=np.int32)
+    new_label[keep] = int(labels.max()) + np.arange(1, len(keep) + 1, dtype=np.int32)
+    labels[rest] = new_label[comp[rest]]
     return _renumber(labels)
 
 
 def _renumber(labels: np.ndarray) -> np.ndarray:
     """Labels renumbered 1..N in order of first appearance (row-major), 0 kept."""
+    return _renumber_kernel(np.ascontiguousarray(labels, dtype=np.int32))
+
+
+@numba.njit(cache=True)
+def _renumber_kernel(labels: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     flat = labels.ravel()
-    uniq, first = np.unique(flat, return_index=True)
-    order = uniq[np.argsort(first)]
-    order = order[order != 0]
-    lut = np.zeros(int(flat.max()) + 1, dtype=np.int32)
-    lut[order] = np.arange(1, len(order) + 1, dtype=np.int32)
-    return lut[labels]
+    lut = np.zeros(flat.max() + 1, dtype=np.int32)
+    n = 0
+    for i in range(flat.size):
+        v = flat[i]
+        if v != 0 and lut[v] == 0:
+            n += 1
+            lut[v] = n
+    out = np.empty_like(flat)
+    for i in range(flat.size):
+        out[i] = lut[flat[i]]
+    return out.reshape(labels.shape)
 
 
 @dataclass(frozen=True)
