@@ -3,7 +3,9 @@ progress, report. The command line (`run`) is a thin shell over `run_sim_mission
 
 from __future__ import annotations
 
+import functools
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -80,15 +82,17 @@ def run_sim_mission(
     info = mission_info(mission.params, mission.world, mission.seed, mission.dt_s)
     with SimBackend(world) as backend, maybe_record(bag_dir, info) as bag:
 
-        def checkpoint(blackboard: dict[str, Any]) -> None:
-            save_state(
+        def checkpoint(blackboard: dict[str, Any]) -> Callable[[], None]:
+            """The robot's state now, saved with `blackboard` when the writer gets to it."""
+            return functools.partial(
+                save_state,
                 out_dir,
                 blackboard,
                 pose=backend.pose_map(),
                 time_s=backend.now_s() + mission.dt_s,  # the runner steps once more first
                 path_length_m=backend.robot.path_length_m,
                 collisions=backend.robot.collision_count,
-                trace=(trace.times_s, trace.coverage, trace.path_m),
+                trace=(list(trace.times_s), list(trace.coverage), list(trace.path_m)),
             )
 
         outputs = MissionOutputs(
@@ -148,9 +152,12 @@ def run_sim_mission(
                     py_trees.display.unicode_tree(t.root, show_status=True),
                 )
 
-        outcome = run_tree(
-            tree, backend.step, backend.now_s, mission.dt_s, mission.max_sim_time_s, on_tick
-        )
+        try:
+            outcome = run_tree(
+                tree, backend.step, backend.now_s, mission.dt_s, mission.max_sim_time_s, on_tick
+            )
+        finally:  # Ctrl-C too: every place seen is on disk before this returns
+            outputs.wait()
         if progress is not None:
             progress.write("\n")
         snapshot = dict(py_trees.blackboard.Blackboard.storage)

@@ -1,6 +1,7 @@
 """The mission's files: every place as it is finished, the maps after every place, the final
 report. Each file is written atomically (a temporary name, then a rename), so a crash or
-Ctrl-C leaves every finished place and the latest maps intact.
+Ctrl-C leaves every finished place and the latest maps intact; places are written on a
+background thread (MissionOutputs), in the order they were finished.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ import logging
 import os
 import shutil
 from collections.abc import Callable
+from concurrent import futures
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -120,19 +123,42 @@ def mission_log(out_dir: Path, kind: str) -> logging.Logger:
     return log
 
 
+def _frozen(blackboard: dict[str, object]) -> dict[str, Any]:
+    """A copy of a blackboard snapshot that the running mission cannot change any more: the
+    grid (updated in place every tick) and the path (appended to) are copied; the other
+    values the writers read are replaced, not changed, by the behaviours."""
+    frozen: dict[str, Any] = dict(blackboard)
+    grid = frozen.get(keys.MAP_OCCUPANCY)
+    if isinstance(grid, OccupancyGrid):
+        frozen[keys.MAP_OCCUPANCY] = grid.copy()
+    path = frozen.get(keys.ROBOT_PATH)
+    if isinstance(path, list):
+        frozen[keys.ROBOT_PATH] = list(path)
+    return frozen
+
+
 class MissionOutputs:
     """The Recorder of a run writing into `out_dir`; logs one line per place.
 
-    `checkpoint(blackboard)`, when given, runs after each place's files and maps are written
-    (the mission saves its state there for `--resume`). `places_before` counts the places of
-    an interrupted run being resumed.
+    The files are written on one background thread, place after place, so that the robot's
+    loop does not wait for image encoding and the disk (0.1–0.2 s a place): `place_observed`
+    copies what the mission still changes (the grid, the path), queues the place and
+    returns. A place is counted at once; its files, the maps and the checkpoint follow in
+    that order. A failed write is raised by the next `place_observed`, `flush` or
+    `mission_finished`. Queued places are still written when the program stops on an
+    exception or Ctrl-C (the thread is joined at exit), not when it is killed.
+
+    `checkpoint(blackboard)`, when given, is called in the caller's thread with that copy and
+    returns the function that saves the state, run after the place's files and maps (the
+    mission saves its state there for `--resume`), or None. `places_before` counts the
+    places of an interrupted run being resumed.
     """
 
     def __init__(
         self,
         out_dir: str | Path,
         log: logging.Logger,
-        checkpoint: Callable[[dict[str, Any]], None] | None = None,
+        checkpoint: Callable[[dict[str, Any]], Callable[[], None] | None] | None = None,
         places_before: int = 0,
     ) -> None:
         self.out_dir = Path(out_dir)
@@ -142,6 +168,8 @@ class MissionOutputs:
         self.places_before = places_before
         self.places: list[ObservedPlace] = []
         self.final_blackboard: dict[str, Any] | None = None
+        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mission-outputs")
+        self._queued: list[Future[None]] = []
 
     @property
     def place_count(self) -> int:
@@ -149,11 +177,22 @@ class MissionOutputs:
         return self.places_before + len(self.places)
 
     def place_observed(self, place: ObservedPlace, blackboard: dict[str, object]) -> None:
-        write_place(self.out_dir, place)
-        write_maps(self.out_dir, dict(blackboard))
+        self._raise_failed()
+        frozen = _frozen(blackboard)
+        save_state = self.checkpoint(frozen) if self.checkpoint is not None else None
         self.places.append(place)
-        if self.checkpoint is not None:
-            self.checkpoint(dict(blackboard))
+        self._queued.append(self._writer.submit(self._write, place, frozen, save_state))
+
+    def _write(
+        self,
+        place: ObservedPlace,
+        blackboard: dict[str, Any],
+        save_state: Callable[[], None] | None,
+    ) -> None:
+        write_place(self.out_dir, place)
+        write_maps(self.out_dir, blackboard)
+        if save_state is not None:
+            save_state()
         p = float(np.max(place.probabilities))
         self.log.info(
             "place %03d at (%.2f, %.2f): %s (p = %.2f)",
@@ -164,6 +203,26 @@ class MissionOutputs:
             p,
         )
 
+    def wait(self) -> None:
+        """Wait until every queued place is written (a failed write is raised later)."""
+        futures.wait(self._queued)
+
+    def flush(self) -> None:
+        """Wait until every queued place is written; raise the first failed write."""
+        self.wait()
+        self._raise_failed()
+
+    def _raise_failed(self) -> None:
+        """Raise the error of the first finished write that failed, as an OSError naming the
+        place (forgetting the finished ones)."""
+        done = [f for f in self._queued if f.done()]
+        self._queued = [f for f in self._queued if not f.done()]
+        for future in done:
+            err = future.exception()
+            if err is not None:
+                raise OSError(f"writing a place into {self.out_dir} failed: {err}") from err
+
     def mission_finished(self, blackboard: dict[str, object]) -> None:
+        self.flush()
         self.final_blackboard = dict(blackboard)
         write_maps(self.out_dir, self.final_blackboard)

@@ -275,6 +275,7 @@ class Replay:
         self.last_s = 0.0
 
     def _checkpoint(self, blackboard: dict[str, Any]) -> None:
+        """Keep the grid of the place just recorded (nothing to save later)."""
         grid = blackboard.get(keys.MAP_OCCUPANCY)
         if grid is not None:
             self.place_log_odds = np.array(grid.log_odds, copy=True)
