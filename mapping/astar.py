@@ -2,8 +2,9 @@
 
 8-connected moves cost step_length · mean(cost of the two cells) (MCP_Geometric's rule); the
 octile distance is the heuristic (admissible because every cell costs ≥ 1 per metre). The grid
-path is then shortened by line-of-sight shortcuts through traversable cells. The inner loops
-are compiled with numba; they are compiled on first call, not at import.
+path is then shortened by line-of-sight shortcuts through traversable cells. The wavefront,
+which costs every frontier of a decision at once, runs Dijkstra on a bucket queue. The inner
+loops are compiled with numba; they are compiled on first call, not at import.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numba
 import numpy as np
 
 from mapping.costmap import CostMap
-from mapping.errors import NoPathError
+from mapping.errors import MappingError, NoPathError
 
 _SQRT2 = math.sqrt(2.0)
 _DR = np.array([-1, -1, -1, 0, 0, 1, 1, 1], dtype=np.int64)
@@ -113,8 +114,13 @@ def cost_to_go(costmap: CostMap, start_xy_m: tuple[float, float]) -> np.ndarray:
     start = _escape(costmap, start, where)
     cost = np.ascontiguousarray(costmap.cost, dtype=np.float64)
     s = start[0] * cost.shape[1] + start[1]
-    dist, _ = _search(cost, s, -1, costmap.geometry.resolution_m, False)
-    return dist.reshape(cost.shape)
+    cheapest = float(cost[np.isfinite(cost)].min())  # the start cell is finite
+    if not cheapest > 0.0:
+        raise MappingError(f"cost map has a cell costing {cheapest}: every cost must be > 0")
+    # Every move costs at least one cell of the cheapest cost: buckets a little narrower than
+    # that hold cells that cannot improve one another (see _wavefront).
+    width = 0.999 * costmap.geometry.resolution_m * cheapest
+    return _wavefront(cost, s, costmap.geometry.resolution_m, width).reshape(cost.shape)
 
 
 def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, int]:
@@ -225,6 +231,72 @@ def _search(
                         break
                 hf[pos], hh[pos], hi[pos] = fv, hv, nb
     return dist, parent
+
+
+@numba.njit(cache=True, nogil=True)
+def _wavefront(
+    cost: np.ndarray, start: int, res: float, width: float
+) -> np.ndarray:  # pragma: no cover - compiled
+    """Dijkstra from `start` with a bucket queue: cells are kept in buckets of `width` [m] of
+    path cost, narrower than the cheapest move, so no cell of a bucket can improve another
+    and a bucket's cells are final in any order (Dial's algorithm). The costs equal _search's
+    bit for bit: each is the minimum over its neighbours of the same sum."""
+    h, w = cost.shape
+    flat = cost.ravel()
+    n = h * w
+    dist = np.full(n, np.inf)
+    closed = np.zeros(n, dtype=np.bool_)
+    max_move = 0.0
+    for i in range(n):
+        if flat[i] < np.inf and flat[i] > max_move:
+            max_move = flat[i]
+    max_move *= math.sqrt(2.0) * res
+    n_buckets = int(max_move / width) + 2  # a move never reaches further ahead than this
+    cap = 1024
+    buckets = np.empty((n_buckets, cap), dtype=np.int64)
+    sizes = np.zeros(n_buckets, dtype=np.int64)
+    dist[start] = 0.0
+    buckets[0, 0] = start
+    sizes[0] = 1
+    queued = 1
+    k = 0
+    while queued > 0:
+        b = k % n_buckets
+        count = sizes[b]
+        sizes[b] = 0
+        queued -= count
+        for e in range(count):
+            cur = buckets[b, e]
+            if closed[cur]:
+                continue
+            closed[cur] = True
+            r, c = cur // w, cur % w
+            dc_cur = dist[cur]
+            for j in range(8):
+                nr = r + _DR[j]
+                nc = c + _DC[j]
+                if nr < 0 or nr >= h or nc < 0 or nc >= w:
+                    continue
+                nb = nr * w + nc
+                if closed[nb]:
+                    continue
+                cn = flat[nb]
+                if not cn < np.inf:
+                    continue
+                nd = dc_cur + _LEN[j] * res * 0.5 * (flat[cur] + cn)
+                if nd < dist[nb]:
+                    dist[nb] = nd
+                    target = int(nd / width) % n_buckets
+                    if sizes[target] == cap:
+                        grown = np.empty((n_buckets, 2 * cap), dtype=np.int64)
+                        grown[:, :cap] = buckets
+                        buckets = grown
+                        cap *= 2
+                    buckets[target, sizes[target]] = nb
+                    sizes[target] += 1
+                    queued += 1
+        k += 1
+    return dist
 
 
 @numba.njit(cache=True)

@@ -10,9 +10,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from skimage.graph import MCP_Geometric
 
-from mapping.astar import cost_to_go, grid_astar, plan_path
-from mapping.costmap import CostmapParams, build_costmap
-from mapping.errors import NoPathError
+from mapping.astar import _search, cost_to_go, grid_astar, plan_path
+from mapping.costmap import CostMap, CostmapParams, build_costmap
+from mapping.errors import MappingError, NoPathError
 from mapping.geometry import GridGeometry
 
 RES = 0.05
@@ -115,3 +115,24 @@ def test_path_properties(seed: int, pick: int, g: tuple[int, int]) -> None:
     straight = math.dist(path.points_m[0], path.points_m[-1])
     assert path.length_m >= straight - 1e-9
     assert path.cost >= straight - RES * math.sqrt(2)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), lethal=st.floats(0.0, 0.4))
+def test_wavefront_equals_the_heap_dijkstra_bit_for_bit(seed: int, lethal: float) -> None:
+    rng = np.random.default_rng(seed)
+    cost = 1.0 + 4.0 * rng.random((30, 41)) ** 3  # mostly cheap, some costly cells
+    cost[rng.random(cost.shape) < lethal] = np.inf
+    cost[15, 20] = 1.0
+    geo = GridGeometry(RES, 0.0, 0.0, 41, 30)
+    cm = CostMap(geo, cost, np.full(cost.shape, 1.0), CostmapParams())
+    heap, _ = _search(cost, 15 * 41 + 20, -1, RES, False)
+    wave = cost_to_go(cm, tuple(float(v) for v in geo.cell_to_world(15, 20)))
+    assert np.array_equal(wave, heap.reshape(cost.shape))
+
+
+def test_wavefront_refuses_a_cost_map_with_free_cells() -> None:
+    geo = GridGeometry(RES, 0.0, 0.0, 8, 8)
+    cm = CostMap(geo, np.zeros((8, 8)), np.ones((8, 8)), CostmapParams())
+    with pytest.raises(MappingError, match="costing 0.0"):
+        cost_to_go(cm, (0.2, 0.2))
