@@ -93,7 +93,7 @@ def grid_astar(
     h, w = cost.shape
     s = start[0] * w + start[1]
     g = goal[0] * w + goal[1]
-    dist, parent = _search(cost, s, g, resolution_m, True)
+    dist, parent = _search(cost, s, g, resolution_m)
     if not np.isfinite(dist[g]):
         return np.zeros((0, 2), dtype=np.int64), math.inf
     flat = _trace(parent, s, g)
@@ -143,7 +143,7 @@ def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, 
 
 @numba.njit(cache=True, nogil=True)
 def _search(
-    cost: np.ndarray, start: int, goal: int, res: float, use_heuristic: bool
+    cost: np.ndarray, start: int, goal: int, res: float
 ) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
     h, w = cost.shape
     flat = cost.ravel()
@@ -156,7 +156,7 @@ def _search(
     hh = np.empty(cap)  # tie-break: smaller heuristic first
     hi = np.empty(cap, dtype=np.int64)
     size = 0
-    gr, gc = (goal // w, goal % w) if goal >= 0 else (0, 0)
+    gr, gc = goal // w, goal % w
     dist[start] = 0.0
     hf[0], hh[0], hi[0] = 0.0, 0.0, start
     size = 1
@@ -205,11 +205,9 @@ def _search(
             if nd < dist[nb]:
                 dist[nb] = nd
                 parent[nb] = cur
-                hv = 0.0
-                if use_heuristic:
-                    ar = abs(nr - gr)
-                    ac = abs(nc - gc)
-                    hv = res * (max(ar, ac) + k * min(ar, ac))
+                ar = abs(nr - gr)
+                ac = abs(nc - gc)
+                hv = res * (max(ar, ac) + k * min(ar, ac))
                 if size == cap:
                     cap *= 2
                     nf = np.empty(cap)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
@@ -10,7 +11,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from skimage.graph import MCP_Geometric
 
-from mapping.astar import _search, cost_to_go, grid_astar, plan_path
+from mapping.astar import cost_to_go, grid_astar, plan_path
 from mapping.costmap import CostMap, CostmapParams, build_costmap
 from mapping.errors import MappingError, NoPathError
 from mapping.geometry import GridGeometry
@@ -117,6 +118,32 @@ def test_path_properties(seed: int, pick: int, g: tuple[int, int]) -> None:
     assert path.cost >= straight - RES * math.sqrt(2)
 
 
+def _heap_dijkstra(cost: np.ndarray, start: tuple[int, int]) -> np.ndarray:
+    """Textbook Dijkstra with heapq and the cost map's move rule (the same sum, term by term,
+    as the compiled wavefront)."""
+    dist = np.full(cost.shape, np.inf)
+    dist[start] = 0.0
+    heap = [(0.0, start)]
+    done = np.zeros(cost.shape, bool)
+    while heap:
+        d, (r, c) = heapq.heappop(heap)
+        if done[r, c]:
+            continue
+        done[r, c] = True
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                nr, nc = r + dr, c + dc
+                inside = 0 <= nr < cost.shape[0] and 0 <= nc < cost.shape[1]
+                if (dr, dc) == (0, 0) or not inside or not np.isfinite(cost[nr, nc]):
+                    continue
+                step = math.sqrt(2.0) if dr and dc else 1.0
+                nd = d + step * RES * 0.5 * (cost[r, c] + cost[nr, nc])
+                if nd < dist[nr, nc]:
+                    dist[nr, nc] = nd
+                    heapq.heappush(heap, (nd, (nr, nc)))
+    return dist
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), lethal=st.floats(0.0, 0.4))
 def test_wavefront_equals_the_heap_dijkstra_bit_for_bit(seed: int, lethal: float) -> None:
@@ -126,9 +153,8 @@ def test_wavefront_equals_the_heap_dijkstra_bit_for_bit(seed: int, lethal: float
     cost[15, 20] = 1.0
     geo = GridGeometry(RES, 0.0, 0.0, 41, 30)
     cm = CostMap(geo, cost, np.full(cost.shape, 1.0), CostmapParams())
-    heap, _ = _search(cost, 15 * 41 + 20, -1, RES, False)
     wave = cost_to_go(cm, tuple(float(v) for v in geo.cell_to_world(15, 20)))
-    assert np.array_equal(wave, heap.reshape(cost.shape))
+    assert np.array_equal(wave, _heap_dijkstra(cost, (15, 20)))
 
 
 def test_wavefront_refuses_a_cost_map_with_free_cells() -> None:
