@@ -153,7 +153,7 @@ def _seed_kernel(
     node_rep: list[int] = []
     node_parent: list[int] = []
     roots = np.empty(0, dtype=np.int64)
-    below = np.empty(0, dtype=np.int64)  # the nodes of the threshold above
+    higher = np.empty(0, dtype=np.int64)  # the nodes of the threshold before: the children
     for k in range(n_levels - 1, -1, -1):
         lo, hi = first[k + 1], first[k + 2]
         for j in range(lo, hi):
@@ -190,12 +190,12 @@ def _seed_kernel(
             node_size.append(size[roots[j]])
             node_rep.append(roots[j])
             node_parent.append(-1)
-        for child in below:
+        for child in higher:
             node_parent[child] = node_of_root[_find(parent, node_rep[child])]
         for j in range(lo, hi):
             c = by_level[j]
             cell_node[c] = node_of_root[_find(parent, c)]
-        below = here
+        higher = here
     # In play: the lowest threshold's blobs of min_room cells, then children of min_core.
     n_nodes = len(node_size)
     in_play = np.zeros(n_nodes, dtype=np.bool_)
