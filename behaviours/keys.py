@@ -32,6 +32,7 @@ PLACE_POSE = "/place/pose"  # Pose2D where the sweep began
 PLACE_PANORAMA = "/place/panorama"  # np.ndarray (H, W, 3) uint8
 PLACE_STITCH = "/place/stitch"  # the stitcher's per-seam diagnostics
 PLACE_CLASSIFICATION = "/place/classification"  # perception...Classification
+PLACE_ROOMS = "/place/rooms"  # Future[mapping.semantic_map.RoomLayout] of the grid at capture
 PLACE_COUNT = "/place/count"  # int, places finished so far
 
 # The mission

@@ -1,7 +1,9 @@
-"""Place leaves: stitch the 8 views, classify the place, annotate the semantic map, record."""
+"""Place leaves: segment the rooms (in the background), stitch the 8 views, classify the
+place, annotate the semantic map, record."""
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -12,7 +14,7 @@ from behaviours import keys
 from behaviours.ports import ObservedPlace, PlaceClassifierPort
 from behaviours.robot_behaviour import RecordingBehaviour, needs
 from mapping.semantic import PlaceObservation
-from mapping.semantic_map import build_semantic_map
+from mapping.semantic_map import annotate_layout, segment_layout
 from perception.errors import PerceptionError
 from perception.stitching import stitch_views
 
@@ -84,17 +86,46 @@ class ClassifyPlace(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-class AnnotateMap(py_trees.behaviour.Behaviour):
-    """Add the place to the semantic map and rebuild it on the current occupancy grid.
+class SegmentRooms(py_trees.behaviour.Behaviour):
+    """Start segmenting the current occupancy grid into rooms on a background thread, so
+    that it runs while the place is stitched and classified.
 
-    Blackboard: reads PLACE_CLASSIFICATION, PLACE_POSE, MAP_OCCUPANCY, MAP_SEMANTIC;
+    Blackboard: reads MAP_OCCUPANCY; writes PLACE_ROOMS (a Future of the RoomLayout of a
+    copy of the grid as it is now). SUCCESS. Instant; the thread starts in setup().
+    """
+
+    def __init__(self, name: str = "Segment rooms") -> None:
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.MAP_OCCUPANCY, access=Access.READ)
+        self.bb.register_key(key=keys.PLACE_ROOMS, access=Access.WRITE)
+        self._worker: ThreadPoolExecutor | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        if self._worker is None:
+            self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix=self.name)
+
+    def update(self) -> Status:
+        if self._worker is None:
+            raise RuntimeError(f"behaviour {self.name!r} was ticked before setup()")
+        grid = self.bb.get(keys.MAP_OCCUPANCY).copy()  # sensing goes on updating the original
+        self.bb.set(keys.PLACE_ROOMS, self._worker.submit(segment_layout, grid))
+        self.feedback_message = f"segmenting {grid.geometry.width}x{grid.geometry.height} cells"
+        return Status.SUCCESS
+
+
+class AnnotateMap(py_trees.behaviour.Behaviour):
+    """Add the place to the semantic map: fuse its classification into the rooms that
+    SegmentRooms found (waiting for them if they are not ready).
+
+    Blackboard: reads PLACE_CLASSIFICATION, PLACE_POSE, PLACE_ROOMS, MAP_SEMANTIC;
     writes MAP_SEMANTIC (mapping.semantic_map.SemanticMap). SUCCESS. Instant.
     """
 
     def __init__(self, name: str = "Annotate map") -> None:
         super().__init__(name)
         self.bb = self.attach_blackboard_client(name=name)
-        for key in (keys.PLACE_CLASSIFICATION, keys.PLACE_POSE, keys.MAP_OCCUPANCY):
+        for key in (keys.PLACE_CLASSIFICATION, keys.PLACE_POSE, keys.PLACE_ROOMS):
             self.bb.register_key(key=key, access=Access.READ)
         self.bb.register_key(key=keys.MAP_SEMANTIC, access=Access.WRITE)
 
@@ -104,7 +135,8 @@ class AnnotateMap(py_trees.behaviour.Behaviour):
         before = (
             self.bb.get(keys.MAP_SEMANTIC).observations if self.bb.exists(keys.MAP_SEMANTIC) else ()
         )
-        semantic = build_semantic_map(self.bb.get(keys.MAP_OCCUPANCY), (*before, observation))
+        layout = self.bb.get(keys.PLACE_ROOMS).result()
+        semantic = annotate_layout(layout, (*before, observation))
         self.bb.set(keys.MAP_SEMANTIC, semantic)
         self.feedback_message = (
             f"{len(semantic.observations)} places in {len(semantic.beliefs)} of "

@@ -38,15 +38,42 @@ class SemanticMap:
     observations: tuple[PlaceObservation, ...]
 
 
+@dataclass(frozen=True, eq=False)
+class RoomLayout:
+    """The rooms of a grid before any place is fused in: rooms (H, W) int32 ids on
+    `geometry` (0 = none) and doorways (H, W) bool."""
+
+    geometry: GridGeometry
+    rooms: np.ndarray
+    doorways: np.ndarray
+
+
+def segment_layout(
+    grid: OccupancyGrid, rooms_params: RoomSegmentationParams | None = None
+) -> RoomLayout:
+    """Segment the grid's free space into rooms and find the doorway zones between them (the
+    costly half of the semantic map; it does not depend on the places)."""
+    geometry = grid.geometry
+    rooms = segment_rooms(grid.free_mask(), geometry.resolution_m, rooms_params)
+    doorways = doorway_zones(rooms, DOORWAY_RADIUS_M, geometry.resolution_m)
+    return RoomLayout(geometry, rooms, doorways)
+
+
+def annotate_layout(
+    layout: RoomLayout, observations: tuple[PlaceObservation, ...] | list[PlaceObservation]
+) -> SemanticMap:
+    """Fuse the places' beliefs per room of `layout` and paint each room with its belief."""
+    beliefs = fuse_rooms(layout.rooms, layout.geometry, list(observations))
+    categories = paint_categories(layout.rooms, beliefs, layout.doorways)
+    return SemanticMap(
+        layout.geometry, layout.rooms, beliefs, categories, layout.doorways, tuple(observations)
+    )
+
+
 def build_semantic_map(
     grid: OccupancyGrid,
     observations: tuple[PlaceObservation, ...] | list[PlaceObservation],
     rooms_params: RoomSegmentationParams | None = None,
 ) -> SemanticMap:
     """Segment the grid's free space into rooms and paint each with its places' belief."""
-    geometry = grid.geometry
-    rooms = segment_rooms(grid.free_mask(), geometry.resolution_m, rooms_params)
-    beliefs = fuse_rooms(rooms, geometry, list(observations))
-    doorways = doorway_zones(rooms, DOORWAY_RADIUS_M, geometry.resolution_m)
-    categories = paint_categories(rooms, beliefs, doorways)
-    return SemanticMap(geometry, rooms, beliefs, categories, doorways, tuple(observations))
+    return annotate_layout(segment_layout(grid, rooms_params), observations)

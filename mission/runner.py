@@ -22,6 +22,7 @@ STAGES = {
     "Plan A* path": "plan_path",
     "Drive": "drive",
     "Capture 8 views": "capture",
+    "Segment rooms": "segment",
     "Stitch": "stitch",
     "Classify": "classify",
     "Annotate map": "annotate",

@@ -1,6 +1,7 @@
 """The mission tree of the design card: sense every tick; recover, observe the start place,
 explore one place at a time (select-frontier → plan-A*-path → drive → capture 8 views →
-stitch → classify → annotate → record), finish when no frontier is left, else idle.
+segment rooms (in the background) → stitch → classify → annotate → record), finish when no
+frontier is left, else idle.
 
 `create_exploration_tree` only composes; every leaf lives in `behaviours`.
 """
@@ -24,7 +25,13 @@ from behaviours.explore import (
     SelectFrontier,
 )
 from behaviours.finish import ClearFailure, FinishMission, IsFirstPlace
-from behaviours.place import AnnotateMap, ClassifyPlace, RecordPlace, StitchPanorama
+from behaviours.place import (
+    AnnotateMap,
+    ClassifyPlace,
+    RecordPlace,
+    SegmentRooms,
+    StitchPanorama,
+)
 from behaviours.recovery import NeedsRecovery, back_up, spin, wait
 from behaviours.sense import IntegrateDepth, UpdatePose
 from mapping.costmap import CostmapParams
@@ -86,12 +93,14 @@ class TreeParams:
 
 
 def create_observe_place(params: TreeParams, name: str) -> py_trees.behaviour.Behaviour:
-    """Capture 8 views → stitch → classify → annotate the map → record the place."""
+    """Capture 8 views → start segmenting the rooms → stitch → classify → annotate the map
+    (with those rooms) → record the place."""
     return Sequence(
         name,
         memory=True,
         children=[
             CaptureViews(rotation=params.rotation, settle_s=params.settle_s),
+            SegmentRooms(),
             StitchPanorama(mode=params.stitch_mode),
             ClassifyPlace(),
             AnnotateMap(),

@@ -1,4 +1,5 @@
-"""Place leaves: stitch, classify (fake classifier), annotate the map, record (fake recorder)."""
+"""Place leaves: segment rooms, stitch, classify (fake classifier), annotate the map, record
+(fake recorder)."""
 
 from __future__ import annotations
 
@@ -11,10 +12,17 @@ import pytest
 from py_trees.common import Access, Status
 
 from behaviours import keys
-from behaviours.place import AnnotateMap, ClassifyPlace, RecordPlace, StitchPanorama
+from behaviours.place import (
+    AnnotateMap,
+    ClassifyPlace,
+    RecordPlace,
+    SegmentRooms,
+    StitchPanorama,
+)
 from behaviours.ports import ObservedPlace
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.occupancy import OccupancyGrid
+from mapping.semantic_map import segment_layout
 from perception.categories import CATEGORIES
 from perception.cylindrical import view_from_strip
 from perception.errors import ClassifierError
@@ -85,15 +93,17 @@ def _board() -> py_trees.blackboard.Client:
 def test_stitch_classify_annotate_record_a_place() -> None:
     _board()
     classifier, recorder = FakeClassifier("office"), FakeRecorder()
-    stitch, classify, annotate, record = (
+    segment, stitch, classify, annotate, record = (
+        SegmentRooms(),
         StitchPanorama(),
         ClassifyPlace(),
         AnnotateMap(),
         RecordPlace(),
     )
+    segment.setup()
     classify.setup(classifier=classifier)
     record.setup(recorder=recorder)
-    for leaf in (stitch, classify, annotate, record):
+    for leaf in (segment, stitch, classify, annotate, record):
         leaf.tick_once()
         assert leaf.status == Status.SUCCESS, leaf.feedback_message
     assert stitch.bb.get(keys.PLACE_PANORAMA).shape[1] == int(round(2 * math.pi * INTR.fx))
@@ -118,3 +128,28 @@ def test_leaves_without_their_middleware_say_so() -> None:
         ClassifyPlace().setup()
     with pytest.raises(TypeError, match="needs recorder"):
         RecordPlace().setup(recorder=object())
+
+
+def test_rooms_are_segmented_from_the_grid_as_it_was_at_the_capture() -> None:
+    bb = _board()
+    grid = bb.get(keys.MAP_OCCUPANCY)
+    expected = segment_layout(grid)
+    segment = SegmentRooms()
+    segment.setup()
+    segment.tick_once()
+    assert segment.status == Status.SUCCESS and segment.feedback_message == "segmenting 80x80 cells"
+    # Sensing goes on while the rooms are segmented: a wall across the room.
+    scan = LaserScan(0.0, 0.0, 0.01, 0.05, 3.0, np.array([0.3], np.float32))
+    for _ in range(20):
+        grid.update(scan, Pose2D(1.0, 1.0, 0.0))
+    layout = segment.bb.get(keys.PLACE_ROOMS).result(timeout=30.0)
+    assert layout.rooms.max() >= 1
+    assert np.array_equal(layout.rooms, expected.rooms)
+    assert not np.array_equal(segment_layout(grid).rooms, expected.rooms)
+
+
+def test_segment_rooms_needs_setup() -> None:
+    _board()
+    segment = SegmentRooms()
+    with pytest.raises(RuntimeError, match="ticked before setup"):
+        segment.tick_once()

@@ -70,6 +70,7 @@ def test_the_real_tree_has_the_design_cards_leaves_in_order_and_renders() -> Non
         "Plan A* path",
         "Drive",
         "Capture 8 views",
+        "Segment rooms",
         "Stitch",
         "Classify",
         "Annotate map",
