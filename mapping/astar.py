@@ -141,6 +141,41 @@ def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, 
     return int(rows[k] + r0), int(cols[k] + c0)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _relax(
+    flat: np.ndarray,
+    w: int,
+    cur: int,
+    dist: np.ndarray,
+    closed: np.ndarray,
+    res: float,
+    improved: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """Relax the 8 neighbours of cell `cur` (flat index; `flat` the cost map raveled, `w` its
+    width): lower `dist` where the move from `cur` is cheaper, put those cells in `improved`
+    ((8,) int64) and return how many. The one move rule of the A* and the wavefront."""
+    h = flat.size // w
+    r, c = cur // w, cur % w
+    count = 0
+    for j in range(8):
+        nr = r + _DR[j]
+        nc = c + _DC[j]
+        if nr < 0 or nr >= h or nc < 0 or nc >= w:
+            continue
+        nb = nr * w + nc
+        if closed[nb]:
+            continue
+        cn = flat[nb]
+        if not cn < np.inf:
+            continue
+        nd = dist[cur] + _LEN[j] * res * 0.5 * (flat[cur] + cn)
+        if nd < dist[nb]:
+            dist[nb] = nd
+            improved[count] = nb
+            count += 1
+    return count
+
+
 @numba.njit(cache=True, nogil=True)
 def _search(
     cost: np.ndarray, start: int, goal: int, res: float
@@ -151,6 +186,7 @@ def _search(
     dist = np.full(n, np.inf)
     parent = np.full(n, -1, dtype=np.int64)
     closed = np.zeros(n, dtype=np.bool_)
+    improved = np.empty(8, dtype=np.int64)
     cap = 1024
     hf = np.empty(cap)  # priority f
     hh = np.empty(cap)  # tie-break: smaller heuristic first
@@ -188,46 +224,33 @@ def _search(
         closed[cur] = True
         if cur == goal:
             break
-        r, c = cur // w, cur % w
-        dc_cur = dist[cur]
-        for j in range(8):
-            nr = r + _DR[j]
-            nc = c + _DC[j]
-            if nr < 0 or nr >= h or nc < 0 or nc >= w:
-                continue
-            nb = nr * w + nc
-            if closed[nb]:
-                continue
-            cn = flat[nb]
-            if not cn < np.inf:
-                continue
-            nd = dc_cur + _LEN[j] * res * 0.5 * (flat[cur] + cn)
-            if nd < dist[nb]:
-                dist[nb] = nd
-                parent[nb] = cur
-                ar = abs(nr - gr)
-                ac = abs(nc - gc)
-                hv = res * (max(ar, ac) + k * min(ar, ac))
-                if size == cap:
-                    cap *= 2
-                    nf = np.empty(cap)
-                    nh = np.empty(cap)
-                    ni = np.empty(cap, dtype=np.int64)
-                    nf[:size] = hf[:size]
-                    nh[:size] = hh[:size]
-                    ni[:size] = hi[:size]
-                    hf, hh, hi = nf, nh, ni
-                fv = nd + hv
-                pos = size
-                size += 1
-                while pos > 0:
-                    par = (pos - 1) // 2
-                    if fv < hf[par] or (fv == hf[par] and hv < hh[par]):
-                        hf[pos], hh[pos], hi[pos] = hf[par], hh[par], hi[par]
-                        pos = par
-                    else:
-                        break
-                hf[pos], hh[pos], hi[pos] = fv, hv, nb
+        for m in range(_relax(flat, w, cur, dist, closed, res, improved)):
+            nb = improved[m]
+            parent[nb] = cur
+            nd = dist[nb]
+            ar = abs(nb // w - gr)
+            ac = abs(nb % w - gc)
+            hv = res * (max(ar, ac) + k * min(ar, ac))
+            if size == cap:
+                cap *= 2
+                nf = np.empty(cap)
+                nh = np.empty(cap)
+                ni = np.empty(cap, dtype=np.int64)
+                nf[:size] = hf[:size]
+                nh[:size] = hh[:size]
+                ni[:size] = hi[:size]
+                hf, hh, hi = nf, nh, ni
+            fv = nd + hv
+            pos = size
+            size += 1
+            while pos > 0:
+                par = (pos - 1) // 2
+                if fv < hf[par] or (fv == hf[par] and hv < hh[par]):
+                    hf[pos], hh[pos], hi[pos] = hf[par], hh[par], hi[par]
+                    pos = par
+                else:
+                    break
+            hf[pos], hh[pos], hi[pos] = fv, hv, nb
     return dist, parent
 
 
@@ -238,12 +261,13 @@ def _wavefront(
     """Dijkstra from `start` with a bucket queue: cells are kept in buckets of `width` [m] of
     path cost, narrower than the cheapest move, so no cell of a bucket can improve another
     and a bucket's cells are final in any order (Dial's algorithm). The costs equal _search's
-    bit for bit: each is the minimum over its neighbours of the same sum."""
+    bit for bit: each is the minimum over its neighbours of the same sum (`_relax`)."""
     h, w = cost.shape
     flat = cost.ravel()
     n = h * w
     dist = np.full(n, np.inf)
     closed = np.zeros(n, dtype=np.bool_)
+    improved = np.empty(8, dtype=np.int64)
     max_move = 0.0
     for i in range(n):
         if flat[i] < np.inf and flat[i] > max_move:
@@ -268,31 +292,17 @@ def _wavefront(
             if closed[cur]:
                 continue
             closed[cur] = True
-            r, c = cur // w, cur % w
-            dc_cur = dist[cur]
-            for j in range(8):
-                nr = r + _DR[j]
-                nc = c + _DC[j]
-                if nr < 0 or nr >= h or nc < 0 or nc >= w:
-                    continue
-                nb = nr * w + nc
-                if closed[nb]:
-                    continue
-                cn = flat[nb]
-                if not cn < np.inf:
-                    continue
-                nd = dc_cur + _LEN[j] * res * 0.5 * (flat[cur] + cn)
-                if nd < dist[nb]:
-                    dist[nb] = nd
-                    target = int(nd / width) % n_buckets
-                    if sizes[target] == cap:
-                        grown = np.empty((n_buckets, 2 * cap), dtype=np.int64)
-                        grown[:, :cap] = buckets
-                        buckets = grown
-                        cap *= 2
-                    buckets[target, sizes[target]] = nb
-                    sizes[target] += 1
-                    queued += 1
+            for m in range(_relax(flat, w, cur, dist, closed, res, improved)):
+                nb = improved[m]
+                target = int(dist[nb] / width) % n_buckets
+                if sizes[target] == cap:
+                    grown = np.empty((n_buckets, 2 * cap), dtype=np.int64)
+                    grown[:, :cap] = buckets
+                    buckets = grown
+                    cap *= 2
+                buckets[target, sizes[target]] = nb
+                sizes[target] += 1
+                queued += 1
         k += 1
     return dist
 
