@@ -184,21 +184,29 @@ def test_pooled_onnx_runtime_agrees_with_torch(pooled_checkpoint: Path) -> None:
     np.testing.assert_allclose(a, b, atol=1e-4)
 
 
-def test_a_trained_blocks_checkpoint_stores_the_top_and_refuses_a_mismatch(tmp_path: Path) -> None:
-    from safetensors import safe_open
-    from safetensors.torch import load_file, save_file
-
+def _trained_top(blocks: int, seed: int) -> tuple[PlaceNet, ModelInfo]:
+    """An efficientnet_lite0 views network as if its last `blocks` blocks were trained (seed
+    ≥ 1: block 15 and the random head differ from the package's) and its ModelInfo."""
+    torch.manual_seed(seed)
     net = PlaceNet("efficientnet_lite0", len(CATEGORIES), pretrained=True)
-    with torch.no_grad():  # as if trained: blocks 14 and 15 differ from the package's weights
-        net.backbone.body.net._blocks[15]._project_conv.weight.add_(1.0)
+    with torch.no_grad():
+        net.backbone.body.net._blocks[15]._project_conv.weight.mul_(1.0 + 0.5 * seed)
     info = ModelInfo(
         "efficientnet_lite0",
         "views",
         CATEGORIES,
         ARCHITECTURES["efficientnet_lite0"],
         head_only=False,
-        trained_blocks=2,
+        trained_blocks=blocks,
     )
+    return net, info
+
+
+def test_a_trained_blocks_checkpoint_stores_the_top_and_refuses_a_mismatch(tmp_path: Path) -> None:
+    from safetensors import safe_open
+    from safetensors.torch import load_file, save_file
+
+    net, info = _trained_top(blocks=2, seed=1)
     path = tmp_path / "top.safetensors"
     save_checkpoint(net, info, path)
     stored = load_file(str(path))
@@ -239,18 +247,7 @@ def test_a_trained_blocks_checkpoint_stores_the_top_and_refuses_a_mismatch(tmp_p
 
 def _top_model(tmp_path: Path, name: str, blocks: int, seed: int) -> Path:
     """An efficientnet_lite0 `--train-blocks` checkpoint whose top differs from the package's."""
-    torch.manual_seed(seed)
-    net = PlaceNet("efficientnet_lite0", len(CATEGORIES), pretrained=True)
-    with torch.no_grad():
-        net.backbone.body.net._blocks[15]._project_conv.weight.mul_(1.0 + 0.5 * seed)
-    info = ModelInfo(
-        "efficientnet_lite0",
-        "views",
-        CATEGORIES,
-        ARCHITECTURES["efficientnet_lite0"],
-        head_only=False,
-        trained_blocks=blocks,
-    )
+    net, info = _trained_top(blocks, seed)
     path = tmp_path / name
     save_checkpoint(net, info, path)
     return path
