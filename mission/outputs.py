@@ -12,7 +12,6 @@ import os
 import shutil
 from collections.abc import Callable
 from concurrent import futures
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -168,8 +167,8 @@ class MissionOutputs:
         self.places_before = places_before
         self.places: list[ObservedPlace] = []
         self.final_blackboard: dict[str, Any] | None = None
-        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mission-outputs")
-        self._queued: list[Future[None]] = []
+        self._writer = futures.ThreadPoolExecutor(1, thread_name_prefix="mission-outputs")
+        self._queued: list[futures.Future[None]] = []
 
     @property
     def place_count(self) -> int:
@@ -214,13 +213,17 @@ class MissionOutputs:
 
     def _raise_failed(self) -> None:
         """Raise the error of the first finished write that failed, as an OSError naming the
-        place (forgetting the finished ones)."""
-        done = [f for f in self._queued if f.done()]
-        self._queued = [f for f in self._queued if not f.done()]
-        for future in done:
-            err = future.exception()
-            if err is not None:
-                raise OSError(f"writing a place into {self.out_dir} failed: {err}") from err
+        folder (forgetting the finished ones)."""
+        pending: list[futures.Future[None]] = []
+        failed: BaseException | None = None
+        for future in self._queued:  # each looked at once: it may finish meanwhile
+            if not future.done():
+                pending.append(future)
+            elif failed is None:
+                failed = future.exception()
+        self._queued = pending
+        if failed is not None:
+            raise OSError(f"writing a place into {self.out_dir} failed: {failed}") from failed
 
     def mission_finished(self, blackboard: dict[str, object]) -> None:
         self.flush()
