@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from perception.errors import SensorDataError
@@ -131,15 +132,29 @@ class VirtualLaser:
         dirs = mount.rotation_base_from_optical() @ rays_optical
         self._dir = dirs.astype(np.float32)  # (3, H·W), base frame, per metre of depth
         self._origin = mount.translation_m().astype(np.float32)  # (3,) [m]
+        p = self.params
+        # For a camera above the base origin (x = y = 0) a pixel's bearing, hence its ray,
+        # and its horizontal range per metre of depth do not depend on the depth: they are
+        # computed once, (H·W,) int64 ray (−1 outside the scan) and float64 range per metre.
+        # (Per point, atan2 sees the same quotient y/x and hypot differs in the last place
+        # of a float64 at most, so the scans are those of the per-point sums.) Other mounts
+        # get empty tables and the kernels work per point.
+        self._ray = np.zeros(0, dtype=np.int64)
+        self._reach = np.zeros(0, dtype=np.float64)
+        if self._origin[0] == 0.0 and self._origin[1] == 0.0:
+            dx, dy = self._dir[0].astype(np.float64), self._dir[1].astype(np.float64)
+            self._ray = _rays_of(np.arctan2(dy, dx), p)
+            self._reach = np.hypot(dx, dy)
         # Pixels looking down whose sight line meets the floor within the depth range: they
-        # cannot read 0 for being too far (see `near_blocked`). Fixed by the geometry.
+        # cannot read 0 for being too far (see `near_blocked`). Fixed by the geometry, and
+        # so is the ray each one looks along ((H·W,) int64, −1 for the other pixels).
         with np.errstate(divide="ignore", invalid="ignore"):
             floor_depth = -self._origin[2] / self._dir[2]  # optical depth at which z = 0
-        self._floor_in_range = (
-            (self._dir[2] < 0.0)
-            & (floor_depth >= self.params.range_min_m)
-            & (floor_depth <= self.params.range_max_m)
+        floor_in_range = (
+            (self._dir[2] < 0.0) & (floor_depth >= p.range_min_m) & (floor_depth <= p.range_max_m)
         )
+        bearing = np.arctan2(self._dir[1], self._dir[0])  # float32
+        self._floor_ray = np.where(floor_in_range, _rays_of(bearing, p), -1)
 
     def points_base(self, depth_m: np.ndarray) -> np.ndarray:
         """(H·W, 3) float32 base-frame points [m] of every pixel (NaN/0 depth give junk rows)."""
@@ -153,29 +168,16 @@ class VirtualLaser:
         are skipped. Returns a `LaserScan` whose ranges are float32 [m].
         """
         p = self.params
-        d = self._checked(depth_m).reshape(-1)
-        with np.errstate(invalid="ignore"):
-            z = self._origin[2] + self._dir[2] * d
-            keep = np.flatnonzero((z >= p.min_height_m) & (z <= p.max_height_m) & (d > 0.0))
-            dd = d[keep].astype(np.float64)
-            x = float(self._origin[0]) + self._dir[0, keep] * dd
-            y = float(self._origin[1]) + self._dir[1, keep] * dd
-            r = np.hypot(x, y)
-            angle = np.arctan2(y, x)
-            ok = (
-                np.isfinite(r)
-                & (r >= p.range_min_m)
-                & (r <= p.range_max_m)
-                & (angle >= p.angle_min_rad)
-                & (angle <= p.angle_max_rad)
-            )
-        r, angle = r[ok], angle[ok]
-        n = p.ray_count
-        index = np.floor((angle - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
-        np.clip(index, 0, n - 1, out=index)
         fill = np.inf if p.use_inf else p.range_max_m + p.inf_epsilon
-        ranges = np.full(n, fill, dtype=np.float32)
-        np.minimum.at(ranges, index, r.astype(np.float32))
+        ranges = _scan_kernel(
+            self._checked(depth_m).reshape(-1),
+            self._beams(),
+            np.float32(p.min_height_m),
+            np.float32(p.max_height_m),
+            p.range_min_m,
+            p.range_max_m,
+            np.float32(fill),
+        )
         return LaserScan(
             angle_min=p.angle_min_rad,
             angle_max=p.angle_max_rad,
@@ -198,15 +200,9 @@ class VirtualLaser:
         passes above the slice height only before 0.44·d, so every obstacle in the slice
         between about half a metre and d would have hidden it.
         """
-        d = self._checked(depth_m).reshape(-1)
-        with np.errstate(invalid="ignore"):
-            z = self._origin[2] + self._dir[2] * d
-            keep = np.flatnonzero((np.abs(z) <= floor_tolerance_m) & (d > 0.0))
-            dd = d[keep].astype(np.float64)
-            x = float(self._origin[0]) + self._dir[0, keep] * dd
-            y = float(self._origin[1]) + self._dir[1, keep] * dd
-            near = np.hypot(x, y) <= near_m
-        return self._rays_towards(np.arctan2(y[near], x[near]))
+        return _floor_kernel(
+            self._checked(depth_m).reshape(-1), self._beams(), np.float32(floor_tolerance_m), near_m
+        )
 
     def near_blocked(self, depth_m: np.ndarray) -> np.ndarray:
         """(N,) bool per ray of `scan`: whether something closer than range_min hides the
@@ -217,19 +213,23 @@ class VirtualLaser:
         surface nearer than range_min (a chair seat, a door leaf seen edge-on) — exactly what
         a camera cannot range and a robot must not drive into.
         """
-        d = self._checked(depth_m).reshape(-1)
-        invalid = ~(d > 0.0) | ~np.isfinite(d)
-        suspect = np.flatnonzero(invalid & self._floor_in_range)
-        return self._rays_towards(np.arctan2(self._dir[1, suspect], self._dir[0, suspect]))
+        return _near_blocked_kernel(
+            self._checked(depth_m).reshape(-1), self._floor_ray, self.params.ray_count
+        )
 
-    def _rays_towards(self, angle: np.ndarray) -> np.ndarray:
-        """(N,) bool: the rays of `scan` that some bearing in `angle` [rad] falls into."""
+    def _beams(self) -> tuple:
+        """What the kernels need to find a pixel's ray and horizontal range (`_beam`)."""
         p = self.params
-        inside = (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
-        index = np.floor((angle[inside] - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
-        mask = np.zeros(p.ray_count, dtype=bool)
-        mask[np.clip(index, 0, p.ray_count - 1)] = True
-        return mask
+        return (
+            self._dir,
+            self._origin,
+            self._ray,
+            self._reach,
+            p.angle_min_rad,
+            p.angle_max_rad,
+            p.angle_increment_rad,
+            p.ray_count,
+        )
 
     def _checked(self, depth_m: np.ndarray) -> np.ndarray:
         shape = (self.intrinsics.height, self.intrinsics.width)
@@ -239,3 +239,104 @@ class VirtualLaser:
         if depth_m.dtype.kind != "f":
             raise SensorDataError(f"depth image must be float metres, got dtype {depth_m.dtype}")
         return depth_m.astype(np.float32, copy=False)
+
+
+def _rays_of(bearing: np.ndarray, p: VirtualLaserParams) -> np.ndarray:
+    """(N,) int64: the ray of `scan` each bearing [rad] falls into, −1 outside the scan (in
+    the bearings' own dtype, as the kernels' per-point test)."""
+    inside = (bearing >= p.angle_min_rad) & (bearing <= p.angle_max_rad)
+    ray = np.floor((bearing - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
+    return np.where(inside, np.clip(ray, 0, p.ray_count - 1), -1)
+
+
+# The kernels follow NumPy's dtypes step by step: heights in float32 (the depth and the ray
+# directions are float32, and so are the band limits compared with them), positions, ranges
+# and bearings in float64. tests/perception/test_virtual_laser.py keeps the array code they
+# replaced and checks that they give its numbers.
+
+
+@numba.njit(cache=True, inline="always")
+def _beam(
+    i: int,
+    dd: float,
+    beams: tuple,
+) -> tuple[float, int]:  # pragma: no cover - compiled
+    """(horizontal range [m], ray index or −1) of pixel i's point at depth dd [m]; `beams`
+    is VirtualLaser._beams(): the direction (3, H·W) float32 and origin (3,) float32, the
+    fixed per-pixel ray and range tables (empty unless the camera is above the base origin)
+    and the scan's angle_min, angle_max, increment [rad] and ray count."""
+    dirs, origin, ray, reach, a_min, a_max, a_inc, n_rays = beams
+    if reach.size:
+        return reach[i] * dd, ray[i]
+    x = np.float64(origin[0]) + np.float64(dirs[0, i]) * dd
+    y = np.float64(origin[1]) + np.float64(dirs[1, i]) * dd
+    angle = math.atan2(y, x)
+    if not a_min <= angle <= a_max:
+        return math.hypot(x, y), -1
+    return math.hypot(x, y), min(max(int(math.floor((angle - a_min) / a_inc)), 0), n_rays - 1)
+
+
+@numba.njit(cache=True)
+def _scan_kernel(
+    depth: np.ndarray,
+    beams: tuple,
+    z_min: np.float32,
+    z_max: np.float32,
+    r_min: float,
+    r_max: float,
+    fill: np.float32,
+) -> np.ndarray:  # pragma: no cover - compiled
+    """(n_rays,) float32 ranges: per ray the nearest point of the slice z_min ≤ z ≤ z_max
+    [m] within r_min..r_max [m], `fill` where none. depth: (H·W,) float32 [m]."""
+    dirs, origin, n_rays = beams[0], beams[1], beams[7]
+    ranges = np.full(n_rays, fill, dtype=np.float32)
+    for i in range(depth.size):
+        d = depth[i]
+        if not d > 0.0:
+            continue
+        z = origin[2] + dirs[2, i] * d
+        if not (z >= z_min and z <= z_max):
+            continue
+        r, k = _beam(i, np.float64(d), beams)
+        if k < 0 or not (math.isfinite(r) and r_min <= r <= r_max):
+            continue
+        r32 = np.float32(r)
+        if r32 < ranges[k]:
+            ranges[k] = r32
+    return ranges
+
+
+@numba.njit(cache=True)
+def _floor_kernel(
+    depth: np.ndarray, beams: tuple, tolerance: np.float32, near_m: float
+) -> np.ndarray:  # pragma: no cover - compiled
+    """(n_rays,) bool: the rays towards a floor point (|z| ≤ tolerance [m]) within near_m [m]
+    of the base; depth (H·W,) float32 [m]."""
+    dirs, origin, n_rays = beams[0], beams[1], beams[7]
+    seen = np.zeros(n_rays, dtype=np.bool_)
+    for i in range(depth.size):
+        d = depth[i]
+        if not d > 0.0:
+            continue
+        z = origin[2] + dirs[2, i] * d
+        if not abs(z) <= tolerance:
+            continue
+        r, k = _beam(i, np.float64(d), beams)
+        if k >= 0 and r <= near_m:
+            seen[k] = True
+    return seen
+
+
+@numba.njit(cache=True)
+def _near_blocked_kernel(
+    depth: np.ndarray, floor_ray: np.ndarray, n_rays: int
+) -> np.ndarray:  # pragma: no cover - compiled
+    """(n_rays,) bool: rays of the pixels in `floor_ray` ((H·W,) int64, −1 = none) whose
+    depth (H·W,) float32 is invalid (0, negative, NaN or inf)."""
+    blocked = np.zeros(n_rays, dtype=np.bool_)
+    for i in range(depth.size):
+        k = floor_ray[i]
+        d = depth[i]
+        if k >= 0 and not (d > 0.0 and math.isfinite(d)):
+            blocked[k] = True
+    return blocked

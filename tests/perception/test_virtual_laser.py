@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -211,3 +212,84 @@ def test_floor_seen_and_near_blocked_tell_far_from_too_close() -> None:
     blocked = laser.near_blocked(seat)
     assert blocked.any() and not blocked.all()
     assert not (laser.floor_seen(seat) & blocked).any()
+
+
+def _array_reference(
+    laser: VirtualLaser, depth: np.ndarray, near_m: float, tolerance_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """scan, floor_seen and near_blocked as NumPy array code (what the compiled kernels
+    replaced, kept as their reference): the ranges, and the two per-ray masks."""
+    p = laser.params
+    o, dirs = laser._origin, laser._dir
+    d = depth.astype(np.float32).reshape(-1)
+
+    def rays_towards(angle: np.ndarray) -> np.ndarray:
+        inside = (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
+        index = np.floor((angle[inside] - p.angle_min_rad) / p.angle_increment_rad)
+        mask = np.zeros(p.ray_count, dtype=bool)
+        mask[np.clip(index.astype(np.int64), 0, p.ray_count - 1)] = True
+        return mask
+
+    def base_xy(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        dd = d[keep].astype(np.float64)
+        return float(o[0]) + dirs[0, keep] * dd, float(o[1]) + dirs[1, keep] * dd
+
+    with np.errstate(invalid="ignore"):
+        z = o[2] + dirs[2] * d
+        x, y = base_xy(np.flatnonzero((z >= p.min_height_m) & (z <= p.max_height_m) & (d > 0)))
+        r, angle = np.hypot(x, y), np.arctan2(y, x)
+        ok = np.isfinite(r) & (r >= p.range_min_m) & (r <= p.range_max_m)
+        ok &= (angle >= p.angle_min_rad) & (angle <= p.angle_max_rad)
+        index = np.floor((angle[ok] - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
+        ranges = np.full(p.ray_count, np.inf if p.use_inf else p.range_max_m + p.inf_epsilon)
+        ranges = ranges.astype(np.float32)
+        np.minimum.at(ranges, np.clip(index, 0, p.ray_count - 1), r[ok].astype(np.float32))
+        fx, fy = base_xy(np.flatnonzero((np.abs(z) <= tolerance_m) & (d > 0)))
+        near = np.hypot(fx, fy) <= near_m
+        floor = rays_towards(np.arctan2(fy[near], fx[near]))
+        floor_depth = -o[2] / dirs[2]
+    in_range = (dirs[2] < 0) & (floor_depth >= p.range_min_m) & (floor_depth <= p.range_max_m)
+    suspect = np.flatnonzero((~(d > 0) | ~np.isfinite(d)) & in_range)
+    blocked = rays_towards(np.arctan2(dirs[1, suspect], dirs[0, suspect]))
+    return ranges, floor, blocked
+
+
+def _assert_same_as_array_code(laser: VirtualLaser, depth: np.ndarray) -> None:
+    ranges, floor, blocked = _array_reference(laser, depth, 1.6, 0.05)
+    np.testing.assert_array_equal(laser.scan(depth).ranges, ranges)
+    np.testing.assert_array_equal(laser.floor_seen(depth, 1.6, 0.05), floor)
+    np.testing.assert_array_equal(laser.near_blocked(depth), blocked)
+    assert np.isfinite(ranges).any() and floor.any()  # the frame exercises both
+
+
+def test_kernels_give_the_array_codes_numbers_on_real_kinect_frames(shared_data: Path) -> None:
+    mount = CameraMount(z_m=0.5, pitch_rad=0.1)
+    params = VirtualLaserParams.for_camera(TUM, mount, min_height_m=0.03, max_height_m=0.55)
+    laser = VirtualLaser(TUM, mount, params)
+    for depth in _tum_depths(shared_data):
+        _assert_same_as_array_code(laser, depth)
+
+
+@pytest.mark.parametrize(
+    "mount",
+    [CameraMount(z_m=0.5), CameraMount(x_m=0.12, y_m=-0.03, z_m=0.45, yaw_rad=0.3)],
+    ids=["above the base origin (fixed rays)", "off the origin (rays per point)"],
+)
+def test_kernels_give_the_array_codes_numbers_on_noisy_frames(mount: CameraMount) -> None:
+    # The robot's sensing frame (160 × 120; band 0.03–0.55 m) on walls at random depths,
+    # with holes (0), NaN, inf and negative readings sprinkled in.
+    intr = CameraIntrinsics.from_fov(160, 120, 58.0)
+    params = VirtualLaserParams.for_camera(intr, mount, min_height_m=0.03, max_height_m=0.55)
+    laser = VirtualLaser(intr, mount, params)
+    assert laser._reach.size == (intr.width * intr.height if mount.x_m == 0 else 0)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        depth = rng.uniform(0.5, 4.0, (120, 160)).astype(np.float32)
+        spoil = rng.random(depth.shape)
+        depth[spoil < 0.05] = 0.0
+        depth[(spoil >= 0.05) & (spoil < 0.07)] = np.nan
+        depth[(spoil >= 0.07) & (spoil < 0.08)] = np.inf
+        depth[(spoil >= 0.08) & (spoil < 0.09)] = -1.0
+        _assert_same_as_array_code(laser, depth)
+    no_inf = VirtualLaser(intr, mount, replace(params, use_inf=False))  # no return: 4.5 m
+    _assert_same_as_array_code(no_inf, rng.uniform(0.5, 9.0, (120, 160)).astype(np.float32))
