@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from mapping.errors import GridError
@@ -264,44 +265,21 @@ class OccupancyGrid:
         and mark the hits."""
         g = self._geometry
         res = g.resolution_m
-        # Continuous cell coordinates (col, row) of the ray start and ends.
-        c0 = (pose.x_m - g.origin_x_m) / res
-        r0 = (pose.y_m - g.origin_y_m) / res
-        dc = (end_x - g.origin_x_m) / res - c0
-        dr = (end_y - g.origin_y_m) / res - r0
-        # One sample per cell step along the major axis: an 8-connected DDA line.
-        steps = np.maximum(np.ceil(np.maximum(np.abs(dc), np.abs(dr))), 1.0)
-        n_free = np.where(hit, steps, steps + 1.0).astype(np.int64)  # no return: end cleared
-        k = int(n_free.max())
-        t = np.arange(k, dtype=np.float32)[None, :] / steps.astype(np.float32)[:, None]
-        cols_f = np.float32(c0) + t * dc.astype(np.float32)[:, None]
-        rows_f = np.float32(r0) + t * dr.astype(np.float32)[:, None]
-        take = (np.arange(k)[None, :] < n_free[:, None]) & (
-            t >= clear_from_frac.astype(np.float32)[:, None]
-        )
-        end_c = np.floor(c0 + dc[hit]).astype(np.int64)
-        end_r = np.floor(r0 + dr[hit]).astype(np.int64)
-        if not self._grows:
-            take &= (rows_f >= 0) & (rows_f < g.height) & (cols_f >= 0) & (cols_f < g.width)
-            inside = (end_r >= 0) & (end_r < g.height) & (end_c >= 0) & (end_c < g.width)
-            end_r, end_c = end_r[inside], end_c[inside]
-        # Truncation is floor here: taken samples are ≥ 0 (a growing grid covers every ray; a
-        # float32 sample a hair below 0 truncates to 0, where it belongs).
-        cols = cols_f.astype(np.int32)
-        rows = rows_f.astype(np.int32)
-        if self._grows:
-            np.minimum(cols, g.width - 1, out=cols)
-            np.minimum(rows, g.height - 1, out=rows)
-            end_r = np.clip(end_r, 0, g.height - 1)
-            end_c = np.clip(end_c, 0, g.width - 1)
-        free_flat = (rows * np.int32(g.width) + cols)[take]
-        hit_flat = end_r * g.width + end_c
         p = self._params
-        flat = self._log_odds.reshape(-1)
-        before_hit = flat[hit_flat]
-        # Fancy-index assignment writes each distinct cell once per scan, duplicates or not.
-        flat[free_flat] = np.maximum(flat[free_flat] + np.float32(p.log_odds_free), p.log_odds_min)
-        flat[hit_flat] = np.minimum(before_hit + np.float32(p.log_odds_hit), p.log_odds_max)
+        _cast_kernel(
+            self._log_odds,
+            (pose.x_m - g.origin_x_m) / res,
+            (pose.y_m - g.origin_y_m) / res,
+            (end_x - g.origin_x_m) / res,
+            (end_y - g.origin_y_m) / res,
+            hit,
+            clear_from_frac,
+            self._grows,
+            np.float32(p.log_odds_free),
+            np.float32(p.log_odds_min),
+            np.float32(p.log_odds_hit),
+            np.float32(p.log_odds_max),
+        )
 
     def _grow_to_cover(self, x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> None:
         g = self._geometry
@@ -335,3 +313,85 @@ class OccupancyGrid:
             layer[r_off : r_off + g.height, c_off : c_off + g.width] = self._log_odds
         self._log_odds = layer
         self._geometry = GridGeometry(res, lo_c * res, lo_r * res, width, height)
+
+
+@numba.njit(cache=True)
+def _cast_kernel(
+    log_odds: np.ndarray,
+    c0: float,
+    r0: float,
+    end_c: np.ndarray,
+    end_r: np.ndarray,
+    hit: np.ndarray,
+    clear_from_frac: np.ndarray,
+    grows: bool,
+    l_free: np.float32,
+    l_min: np.float32,
+    l_hit: np.float32,
+    l_max: np.float32,
+) -> None:  # pragma: no cover - compiled
+    """Cast the rays from (c0, r0) to (end_c, end_r) ((N,) float64), in continuous cell
+    coordinates (col, row), into `log_odds` ((H, W) float32, updated in place).
+
+    A ray samples one point per cell step along its major axis (an 8-connected DDA line, in
+    float32) from `clear_from_frac` (N,) of its length on, up to the cell before its end when
+    `hit` (N,) bool, else up to its end cell: each distinct sampled cell gets l_free once
+    (floored at l_min); then each end cell of a hit gets l_hit once on its value from before
+    the scan (capped at l_max), so that a hit wins over a pass. A growing grid covers every
+    ray (a sample a hair outside is clamped onto the border); a fixed one drops what lies
+    outside."""
+    h, w = log_odds.shape
+    c0f, r0f = np.float32(c0), np.float32(r0)
+    n = end_c.size
+    hits = np.empty(n, dtype=np.int64)
+    n_hits = 0
+    cap = 0
+    for i in range(n):
+        dc, dr = end_c[i] - c0, end_r[i] - r0
+        cap += int(max(math.ceil(max(abs(dc), abs(dr))), 1.0)) + 1
+        if not hit[i]:
+            continue
+        col, row = math.floor(c0 + dc), math.floor(r0 + dr)
+        if grows:
+            col, row = min(max(col, 0), w - 1), min(max(row, 0), h - 1)
+        elif not (0 <= row < h and 0 <= col < w):
+            continue
+        hits[n_hits] = row * w + col
+        n_hits += 1
+    before = np.empty(n_hits, dtype=np.float32)
+    for k in range(n_hits):
+        before[k] = log_odds[hits[k] // w, hits[k] % w]
+    cells = np.empty(cap, dtype=np.int64)
+    m = 0
+    lo_r, hi_r, lo_c, hi_c = h, -1, w, -1
+    for i in range(n):
+        dc, dr = end_c[i] - c0, end_r[i] - r0
+        steps = max(math.ceil(max(abs(dc), abs(dr))), 1.0)
+        samples = int(steps) if hit[i] else int(steps) + 1
+        s32, dc32, dr32 = np.float32(steps), np.float32(dc), np.float32(dr)
+        start = np.float32(clear_from_frac[i])
+        for j in range(samples):
+            t = np.float32(j) / s32
+            if t < start:
+                continue
+            col_f, row_f = c0f + t * dc32, r0f + t * dr32
+            if not grows and not (0 <= row_f < h and 0 <= col_f < w):
+                continue
+            col, row = int(col_f), int(row_f)  # truncation is floor: samples are ≥ 0
+            if grows:
+                col, row = min(col, w - 1), min(row, h - 1)
+            cells[m] = row * w + col
+            m += 1
+            lo_r, hi_r = min(lo_r, row), max(hi_r, row)
+            lo_c, hi_c = min(lo_c, col), max(hi_c, col)
+    if m:
+        bw = hi_c - lo_c + 1
+        done = np.zeros((hi_r - lo_r + 1) * bw, dtype=np.bool_)
+        for k in range(m):
+            row, col = cells[k] // w, cells[k] % w
+            key = (row - lo_r) * bw + (col - lo_c)
+            if not done[key]:
+                done[key] = True
+                log_odds[row, col] = max(log_odds[row, col] + l_free, l_min)
+    for k in range(n_hits):
+        log_odds[hits[k] // w, hits[k] % w] = min(before[k] + l_hit, l_max)

@@ -257,3 +257,72 @@ def test_clearing_starts_where_asked_and_keeps_what_was_believed_nearer() -> Non
         g.update(far, pose, clear_from_m=np.array([0.1, 0.2]))
     with pytest.raises(GridError, match="must be ≥ 0"):
         g.update(far, pose, clear_from_m=-1.0)
+
+
+def _array_cast(
+    grid: OccupancyGrid,
+    pose: Pose2D,
+    end_x: np.ndarray,
+    end_y: np.ndarray,
+    hit: np.ndarray,
+    clear_from_frac: np.ndarray,
+) -> None:
+    """OccupancyGrid._cast as NumPy array code (what the compiled kernel replaced, kept as
+    its reference): every ray's samples at once, fancy-index writes."""
+    g, p = grid.geometry, grid._params
+    res = g.resolution_m
+    c0, r0 = (pose.x_m - g.origin_x_m) / res, (pose.y_m - g.origin_y_m) / res
+    dc, dr = (end_x - g.origin_x_m) / res - c0, (end_y - g.origin_y_m) / res - r0
+    steps = np.maximum(np.ceil(np.maximum(np.abs(dc), np.abs(dr))), 1.0)
+    n_free = np.where(hit, steps, steps + 1.0).astype(np.int64)
+    k = int(n_free.max())
+    t = np.arange(k, dtype=np.float32)[None, :] / steps.astype(np.float32)[:, None]
+    cols_f = np.float32(c0) + t * dc.astype(np.float32)[:, None]
+    rows_f = np.float32(r0) + t * dr.astype(np.float32)[:, None]
+    take = (np.arange(k)[None, :] < n_free[:, None]) & (
+        t >= clear_from_frac.astype(np.float32)[:, None]
+    )
+    end_c = np.floor(c0 + dc[hit]).astype(np.int64)
+    end_r = np.floor(r0 + dr[hit]).astype(np.int64)
+    if not grid._grows:
+        take &= (rows_f >= 0) & (rows_f < g.height) & (cols_f >= 0) & (cols_f < g.width)
+        inside = (end_r >= 0) & (end_r < g.height) & (end_c >= 0) & (end_c < g.width)
+        end_r, end_c = end_r[inside], end_c[inside]
+    cols, rows = cols_f.astype(np.int32), rows_f.astype(np.int32)
+    if grid._grows:
+        np.minimum(cols, g.width - 1, out=cols)
+        np.minimum(rows, g.height - 1, out=rows)
+        end_r, end_c = np.clip(end_r, 0, g.height - 1), np.clip(end_c, 0, g.width - 1)
+    free_flat = (rows * np.int32(g.width) + cols)[take]
+    hit_flat = end_r * g.width + end_c
+    flat = grid._log_odds.reshape(-1)
+    before_hit = flat[hit_flat]
+    flat[free_flat] = np.maximum(flat[free_flat] + np.float32(p.log_odds_free), p.log_odds_min)
+    flat[hit_flat] = np.minimum(before_hit + np.float32(p.log_odds_hit), p.log_odds_max)
+
+
+@pytest.mark.parametrize("grows", [True, False], ids=["growing", "fixed"])
+def test_the_kernel_casts_the_cells_of_the_array_code(
+    grows: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # 60 scans from random poses (some near and past a fixed grid's border) with hits, no
+    # returns, per-beam clearing limits and starts: the same log-odds, bit for bit.
+    rng = np.random.default_rng(11)
+    geometry = GridGeometry(RES, -2.0, -1.5, 90, 70)
+    params = OccupancyParams(log_odds_min=-1.0)  # reached after 3 passes: clamping matters
+    fast = OccupancyGrid.growing(RES, params) if grows else OccupancyGrid(geometry, params=params)
+    slow = OccupancyGrid.growing(RES, params) if grows else OccupancyGrid(geometry, params=params)
+    monkeypatch.setattr(slow, "_cast", lambda *args: _array_cast(slow, *args))
+    for _ in range(60):
+        pose = Pose2D(*rng.uniform(-2.5, 3.0, 2), float(rng.uniform(-math.pi, math.pi)))
+        ranges = rng.uniform(0.0, 4.0, 161)
+        ranges[rng.random(161) < 0.2] = math.inf
+        scan = _scan(ranges, -0.5, 1.0, 0.1, 3.5)
+        kwargs = {
+            "no_return_clear_m": rng.choice([0.0, 1.6, 3.5], 161),
+            "clear_from_m": rng.choice([0.0, 0.0, 0.8], 161),
+        }
+        assert fast.update(scan, pose, **kwargs) == slow.update(scan, pose, **kwargs)
+        assert fast.geometry == slow.geometry
+        np.testing.assert_array_equal(fast._log_odds, slow._log_odds)
+    assert (fast._log_odds == params.log_odds_min).any() and (fast._log_odds > 0).any()
