@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from types import ModuleType, TracebackType
 from typing import Any
 
+import numba
 import numpy as np
 
 from mapping.geometry import Pose2D
@@ -217,29 +218,29 @@ class RgbdCamera:
         self._mujoco.mj_kinematics(self._model, self._data)
         self._mujoco.mj_camlight(self._model, self._data)
 
-    def _out_of_view(self, among: np.ndarray) -> np.ndarray:
+    def _culled(self, among: np.ndarray, far_m: float) -> np.ndarray:
         """(ngeom,) bool: the geoms of `among` ((ngeom,) bool; static geoms only) whose
-        bounding circle lies wholly outside the horizontal field of view (only for a level
-        camera; none otherwise)."""
-        out = np.zeros(among.shape, dtype=bool)
-        if not self._cull or abs(self.mount.pitch_rad) > 1e-9:
-            return out
-        idx = np.flatnonzero(among)
+        bounding circle lies wholly farther than `far_m` [m] from the camera or, for a level
+        camera, wholly outside the horizontal field of view (a margin of 1° kept)."""
+        if not self._cull:
+            return np.zeros(among.shape, dtype=bool)
         forward = -self._data.cam_xmat[self._cam_id].reshape(3, 3)[:, 2]
-        offset = self._centre_xy[idx] - self._data.cam_xpos[self._cam_id, :2]
-        dist = np.hypot(offset[:, 0], offset[:, 1])
-        bearing = np.arctan2(offset[:, 1], offset[:, 0]) - math.atan2(forward[1], forward[0])
-        off_axis = np.abs(np.angle(np.exp(1j * bearing)))
-        reach = self._reach_m[idx]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            spread = np.arcsin(np.clip(reach / dist, 0.0, 1.0))
-        margin = math.radians(1.0)
-        out[idx] = (dist > reach) & (off_axis > self._half_hfov_rad + spread + margin)
-        return out
+        cam_xy = self._data.cam_xpos[self._cam_id, :2]
+        return _cull_kernel(
+            self._centre_xy,
+            self._reach_m,
+            among,
+            float(cam_xy[0]),
+            float(cam_xy[1]),
+            math.atan2(forward[1], forward[0]),
+            self._half_hfov_rad + math.radians(1.0),
+            far_m,
+            abs(self.mount.pitch_rad) <= 1e-9,
+        )
 
     def render(self, stamp_s: float = 0.0) -> RgbdFrame:
         """One RGB-D frame at the current pose, stamped `stamp_s` [s]."""
-        self._draw(self._out_of_view(self._static))
+        self._draw(self._culled(self._static, math.inf))
         self._mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
         # GL rows run bottom-up.
         rgb = np.ascontiguousarray(self._rgb[::-1])
@@ -250,12 +251,8 @@ class RgbdCamera:
         geoms that cannot change it (module docstring)."""
         hidden = self._transparent.copy()
         if self._cull:
-            cam_xy = self._data.cam_xpos[self._cam_id, :2]
-            dist = np.hypot(*(self._centre_xy - cam_xy).T) - self._reach_m
-            far = self._static & (dist > self._cull_range_m)
-            hidden |= self._high | far
-            # Only the geoms still drawn need the (costlier) bearing test.
-            hidden |= self._out_of_view(self._static & ~hidden)
+            hidden |= self._high
+        hidden |= self._culled(self._static & ~hidden, self._cull_range_m)
         flags = self._scene.flags
         lit = {f: int(flags[f]) for f in self._flat}
         for f, value in self._flat.items():
@@ -329,3 +326,34 @@ class RgbdCamera:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+@numba.njit(cache=True)
+def _cull_kernel(
+    centre_xy: np.ndarray,
+    reach_m: np.ndarray,
+    among: np.ndarray,
+    cam_x: float,
+    cam_y: float,
+    heading: float,
+    half_view: float,
+    far_m: float,
+    level: bool,
+) -> np.ndarray:  # pragma: no cover - compiled
+    """(G,) bool: geoms of `among` (G,) whose circle (centre (G, 2) [m], radius (G,) [m])
+    lies wholly beyond `far_m` [m] from the camera at (cam_x, cam_y) [m] or, when `level`,
+    wholly more than `half_view` [rad] off its heading [rad]."""
+    out = np.zeros(among.size, dtype=np.bool_)
+    for g in range(among.size):
+        if not among[g]:
+            continue
+        dx, dy = centre_xy[g, 0] - cam_x, centre_xy[g, 1] - cam_y
+        dist = math.hypot(dx, dy)
+        reach = reach_m[g]
+        if dist - reach > far_m:
+            out[g] = True
+        elif level and dist > reach:
+            bearing = math.atan2(dy, dx) - heading
+            off_axis = abs(math.atan2(math.sin(bearing), math.cos(bearing)))
+            out[g] = off_axis > half_view + math.asin(min(reach / dist, 1.0))
+    return out
