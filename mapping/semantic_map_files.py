@@ -163,7 +163,9 @@ def _legend(picture: np.ndarray, x: int, y: int) -> None:
 def save_semantic_map_png(path: str | os.PathLike[str], image_rgb: np.ndarray) -> Path:
     """Write an RGB picture from render_semantic_map as PNG (atomically: write_atomic)."""
     out = Path(path)
-    ok, png = cv2.imencode(".png", np.ascontiguousarray(image_rgb[..., ::-1]))
+    # zlib level 1, row filter "up": 12 against 15 ms on office_a's map, 206 against 354 kB.
+    png_params = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
+    ok, png = cv2.imencode(".png", np.ascontiguousarray(image_rgb[..., ::-1]), png_params)
     if not ok:
         raise MapFileError(f"{out}: could not encode the semantic map PNG")
     try:

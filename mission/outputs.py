@@ -41,9 +41,13 @@ def write_json_atomic(path: Path, document: Any) -> None:
     os.replace(tmp, path)
 
 
+_PNG_FAST = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
+"""zlib level 1 and one row filter ("up") for every row instead of the best of five: a place's
+17 images encode in 43 ms instead of 75 ms (office_a's views and depths) for 6 % more bytes."""
+
+
 def _write_png(path: Path, image: np.ndarray) -> None:
-    # zlib level 1: 30 % faster than OpenCV's default 3 on our views for 8 % more bytes.
-    ok, data = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+    ok, data = cv2.imencode(".png", image, _PNG_FAST)
     if not ok:
         raise OSError(f"could not encode {path}")
     path.write_bytes(data.tobytes())
