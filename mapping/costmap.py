@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from mapping.distance import distance_to_false
@@ -101,18 +102,38 @@ def build_costmap(
     occupied = _mask(occupied, "occupied", geometry)
     unknown = _mask(unknown, "unknown", geometry)
     res = geometry.resolution_m
-    clearance = distance_to_false(~occupied) * res  # +inf everywhere without obstacles
+    cells = distance_to_false(~occupied)  # [cells], √ of an integer; +inf without obstacles
+    clearance = cells * res
     lethal = occupied | (clearance <= p.inflation_radius_m + 1e-9)
     if p.unknown_is_lethal:
         lethal |= unknown
         if p.unknown_margin_m > 0.0 and unknown.any():
-            lethal |= distance_to_false(~unknown) * res <= p.unknown_margin_m + 1e-9
+            lethal |= _near(unknown, p.unknown_margin_m, res)
     cost = np.ones(geometry.shape, dtype=np.float64)
-    if p.wall_cost_scale > 0.0:
-        beyond = np.maximum(clearance - p.inflation_radius_m, 0.0)
-        cost += p.wall_cost_scale * np.exp(-beyond / p.wall_cost_decay_m)
+    open_cells = ~lethal & np.isfinite(cells)
+    if p.wall_cost_scale > 0.0 and open_cells.any():
+        # A cell's clearance is √k · res for an integer k, so its wall cost is looked up by k
+        # in a table for k = 0 … the largest (the same numbers as computed per cell, with one
+        # exp per k instead of one per cell: k stays below (largest clearance / res)²).
+        squares = np.rint(cells[open_cells] ** 2).astype(np.int64)
+        table_clearance = np.sqrt(np.arange(int(squares.max()) + 1, dtype=np.float64)) * res
+        beyond = np.maximum(table_clearance - p.inflation_radius_m, 0.0)
+        table = 1.0 + p.wall_cost_scale * np.exp(-beyond / p.wall_cost_decay_m)
+        cost[open_cells] = table[squares]
     cost[lethal] = np.inf
     return CostMap(geometry=geometry, cost=cost, clearance_m=clearance, params=p)
+
+
+def _near(mask: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
+    """(H, W) bool: cells whose centre lies within `radius_m` [m] of the centre of a cell of
+    `mask` (H, W) bool: a dilation by the disc of cell offsets within that distance, the same
+    cells as thresholding the distance transform of ~mask, at a fraction of its cost."""
+    r = int(math.ceil(radius_m / resolution_m))
+    rows, cols = np.mgrid[-r : r + 1, -r : r + 1]
+    disc = np.sqrt((rows * rows + cols * cols).astype(np.float64)) * resolution_m
+    kernel = (disc <= radius_m + 1e-9).astype(np.uint8)
+    # Outside the grid counts as not in `mask` (OpenCV's default border for dilation).
+    return cv2.dilate(mask.view(np.uint8), kernel).astype(bool)
 
 
 def _mask(mask: np.ndarray, name: str, geometry: GridGeometry) -> np.ndarray:

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from mapping.costmap import CostmapParams, build_costmap
 from mapping.errors import MappingError
@@ -71,3 +74,55 @@ def test_cells_near_unseen_space_are_lethal_with_a_margin() -> None:
     assert np.isfinite(kept_off.cost[10, 24])  # 0.3 m away
     with pytest.raises(MappingError, match="unknown_margin_m"):
         CostmapParams(unknown_margin_m=-0.1)
+
+
+def _array_costmap(
+    occupied: np.ndarray, unknown: np.ndarray, res: float, p: CostmapParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """(cost, clearance) computed per cell with two distance transforms (what the table and
+    the dilation replaced, kept as their reference)."""
+    clearance = ndimage.distance_transform_edt(~occupied) * res
+    lethal = occupied | (clearance <= p.inflation_radius_m + 1e-9)
+    if p.unknown_is_lethal:
+        lethal |= unknown
+        if p.unknown_margin_m > 0.0 and unknown.any():
+            lethal |= ndimage.distance_transform_edt(~unknown) * res <= p.unknown_margin_m + 1e-9
+    cost = np.ones(occupied.shape)
+    if p.wall_cost_scale > 0.0:
+        beyond = np.maximum(clearance - p.inflation_radius_m, 0.0)
+        cost += p.wall_cost_scale * np.exp(-beyond / p.wall_cost_decay_m)
+    cost[lethal] = np.inf
+    return cost, clearance
+
+
+@pytest.mark.parametrize(
+    "plan", ["office_a.png", "lab_a_scan_furnitures.png", "Freiburg79_scan.png"]
+)
+def test_the_cost_map_of_a_real_plan_equals_the_per_cell_computation(
+    plan: str, shared_data: Path
+) -> None:
+    # A real plan's walls as obstacles, its grey outside and random blobs as unseen space;
+    # the mission's parameters and two others (no wall cost; a wide margin).
+    grey = cv2.imread(str(shared_data / "floorplans" / plan), cv2.IMREAD_GRAYSCALE)
+    occupied = grey < 100
+    rng = np.random.default_rng(4)
+    blobs = ndimage.binary_dilation(rng.random(grey.shape) < 2e-4, iterations=12)
+    unknown = ((grey >= 100) & (grey < 250)) | (blobs & ~occupied)
+    geo = GridGeometry(0.05, 0.0, 0.0, grey.shape[1], grey.shape[0])
+    for params in (
+        CostmapParams(
+            inflation_margin_m=0.10,
+            wall_cost_scale=2.0,
+            wall_cost_decay_m=0.3,
+            unknown_margin_m=0.25,
+        ),
+        CostmapParams(unknown_margin_m=0.6),
+        CostmapParams(wall_cost_scale=5.0, unknown_is_lethal=False),
+    ):
+        cost, clearance = _array_costmap(occupied, unknown, 0.05, params)
+        costmap = build_costmap(occupied, unknown, geo, params)
+        np.testing.assert_array_equal(costmap.clearance_m, clearance)
+        np.testing.assert_array_equal(costmap.cost, cost)
+        finite = np.isfinite(cost)
+        assert 0.1 < finite.mean() < 0.95  # both lethal and open cells to compare
+        assert len(np.unique(cost[finite])) > (10 if params.wall_cost_scale > 0 else 0)
