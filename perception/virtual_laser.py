@@ -136,9 +136,10 @@ class VirtualLaser:
         # For a camera above the base origin (x = y = 0) a pixel's bearing, hence its ray,
         # and its horizontal range per metre of depth do not depend on the depth: they are
         # computed once, (H·W,) int64 ray (−1 outside the scan) and float64 range per metre.
-        # (Per point, atan2 sees the same quotient y/x and hypot differs in the last place
-        # of a float64 at most, so the scans are those of the per-point sums.) Other mounts
-        # get empty tables and the kernels work per point.
+        # Per point, x and y would be exact products of the direction and the depth, so
+        # atan2 would see the same quotient y/x, and hypot differ only in a float64's last
+        # bits, which the float32 range all but always rounds away (the tests compare the two
+        # on real frames). Other mounts get empty tables and the kernels work per point.
         self._ray = np.zeros(0, dtype=np.int64)
         self._reach = np.zeros(0, dtype=np.float64)
         if self._origin[0] == 0.0 and self._origin[1] == 0.0:
@@ -242,8 +243,8 @@ class VirtualLaser:
 
 
 def _rays_of(bearing: np.ndarray, p: VirtualLaserParams) -> np.ndarray:
-    """(N,) int64: the ray of `scan` each bearing [rad] falls into, −1 outside the scan (in
-    the bearings' own dtype, as the kernels' per-point test)."""
+    """(N,) int64: the ray of `scan` each bearing [rad] falls into, −1 outside the scan;
+    computed in the bearings' own dtype (float32 bearings compare as float32)."""
     inside = (bearing >= p.angle_min_rad) & (bearing <= p.angle_max_rad)
     ray = np.floor((bearing - p.angle_min_rad) / p.angle_increment_rad).astype(np.int64)
     return np.where(inside, np.clip(ray, 0, p.ray_count - 1), -1)
