@@ -17,7 +17,7 @@ import numpy as np
 
 from mapping.errors import MapFileError
 from mapping.geometry import GridGeometry, Pose2D
-from mapping.map_files import write_atomic
+from mapping.map_files import PNG_FAST, write_atomic
 from mapping.rooms import room_bboxes_m
 from mapping.semantic import PlaceObservation, RoomBelief, room_label
 from perception.categories import CATEGORIES, display_name
@@ -163,9 +163,7 @@ def _legend(picture: np.ndarray, x: int, y: int) -> None:
 def save_semantic_map_png(path: str | os.PathLike[str], image_rgb: np.ndarray) -> Path:
     """Write an RGB picture from render_semantic_map as PNG (atomically: write_atomic)."""
     out = Path(path)
-    # zlib level 1, row filter "up": 12 against 15 ms on office_a's map, 206 against 354 kB.
-    png_params = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
-    ok, png = cv2.imencode(".png", np.ascontiguousarray(image_rgb[..., ::-1]), png_params)
+    ok, png = cv2.imencode(".png", np.ascontiguousarray(image_rgb[..., ::-1]), PNG_FAST)
     if not ok:
         raise MapFileError(f"{out}: could not encode the semantic map PNG")
     try:

@@ -20,7 +20,7 @@ import numpy as np
 
 from behaviours import keys
 from behaviours.ports import ObservedPlace
-from mapping.map_files import save_map
+from mapping.map_files import PNG_FAST, save_map
 from mapping.occupancy import OccupancyGrid
 from mapping.semantic_map import SemanticMap
 from mapping.semantic_map_files import (
@@ -41,13 +41,8 @@ def write_json_atomic(path: Path, document: Any) -> None:
     os.replace(tmp, path)
 
 
-_PNG_FAST = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
-"""zlib level 1 and one row filter ("up") for every row instead of the best of five: a place's
-17 images encode in 43 ms instead of 75 ms (office_a's views and depths) for 6 % more bytes."""
-
-
 def _write_png(path: Path, image: np.ndarray) -> None:
-    ok, data = cv2.imencode(".png", image, _PNG_FAST)
+    ok, data = cv2.imencode(".png", image, PNG_FAST)
     if not ok:
         raise OSError(f"could not encode {path}")
     path.write_bytes(data.tobytes())
