@@ -102,20 +102,20 @@ def build_costmap(
     occupied = _mask(occupied, "occupied", geometry)
     unknown = _mask(unknown, "unknown", geometry)
     res = geometry.resolution_m
-    cells = distance_to_false(~occupied)  # [cells], √ of an integer; +inf without obstacles
-    clearance = cells * res
+    clearance_cells = distance_to_false(~occupied)  # √ of an integer; +inf without obstacles
+    clearance = clearance_cells * res
     lethal = occupied | (clearance <= p.inflation_radius_m + 1e-9)
     if p.unknown_is_lethal:
         lethal |= unknown
         if p.unknown_margin_m > 0.0 and unknown.any():
             lethal |= _near(unknown, p.unknown_margin_m, res)
     cost = np.ones(geometry.shape, dtype=np.float64)
-    open_cells = ~lethal & np.isfinite(cells)
+    open_cells = ~lethal & np.isfinite(clearance_cells)
     if p.wall_cost_scale > 0.0 and open_cells.any():
         # A cell's clearance is √k · res for an integer k, so its wall cost is looked up by k
         # in a table for k = 0 … the largest (the same numbers as computed per cell, with one
         # exp per k instead of one per cell: k stays below (largest clearance / res)²).
-        squares = np.rint(cells[open_cells] ** 2).astype(np.int64)
+        squares = np.rint(clearance_cells[open_cells] ** 2).astype(np.int64)
         table_clearance = np.sqrt(np.arange(int(squares.max()) + 1, dtype=np.float64)) * res
         beyond = np.maximum(table_clearance - p.inflation_radius_m, 0.0)
         table = 1.0 + p.wall_cost_scale * np.exp(-beyond / p.wall_cost_decay_m)

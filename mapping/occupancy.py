@@ -99,7 +99,9 @@ class OccupancyGrid:
             if not np.all(np.isfinite(log_odds)):
                 raise GridError("log-odds layer contains NaN or inf")
             self._log_odds = np.clip(
-                log_odds.astype(np.float32), self._params.log_odds_min, self._params.log_odds_max
+                log_odds.astype(np.float32, order="C"),
+                self._params.log_odds_min,
+                self._params.log_odds_max,
             )
 
     @staticmethod
@@ -331,7 +333,7 @@ def _cast_kernel(
     l_max: np.float32,
 ) -> None:  # pragma: no cover - compiled
     """Cast the rays from (c0, r0) to (end_c, end_r) ((N,) float64), in continuous cell
-    coordinates (col, row), into `log_odds` ((H, W) float32, updated in place).
+    coordinates (col, row), into `log_odds` ((H, W) float32, C-contiguous, updated in place).
 
     A ray samples one point per cell step along its major axis (an 8-connected DDA line, in
     float32) from `clear_from_frac` (N,) of its length on, up to the cell before its end when
@@ -341,6 +343,7 @@ def _cast_kernel(
     ray (a sample a hair outside is clamped onto the border); a fixed one drops what lies
     outside."""
     h, w = log_odds.shape
+    flat = log_odds.reshape(-1)  # a view: the grid's array is C-contiguous
     c0f, r0f = np.float32(c0), np.float32(r0)
     n = end_c.size
     hits = np.empty(n, dtype=np.int64)
@@ -358,9 +361,7 @@ def _cast_kernel(
             continue
         hits[n_hits] = row * w + col
         n_hits += 1
-    before = np.empty(n_hits, dtype=np.float32)
-    for k in range(n_hits):
-        before[k] = log_odds[hits[k] // w, hits[k] % w]
+    before = flat[hits[:n_hits]]  # a copy, taken before the passes below
     cells = np.empty(cap, dtype=np.int64)
     m = 0
     lo_r, hi_r, lo_c, hi_c = h, -1, w, -1
@@ -387,11 +388,10 @@ def _cast_kernel(
     if m:
         bw = hi_c - lo_c + 1
         done = np.zeros((hi_r - lo_r + 1) * bw, dtype=np.bool_)
-        for k in range(m):
-            row, col = cells[k] // w, cells[k] % w
-            key = (row - lo_r) * bw + (col - lo_c)
+        for c in cells[:m]:
+            key = (c // w - lo_r) * bw + (c % w - lo_c)
             if not done[key]:
                 done[key] = True
-                log_odds[row, col] = max(log_odds[row, col] + l_free, l_min)
+                flat[c] = max(flat[c] + l_free, l_min)
     for k in range(n_hits):
-        log_odds[hits[k] // w, hits[k] % w] = min(before[k] + l_hit, l_max)
+        flat[hits[k]] = min(before[k] + l_hit, l_max)

@@ -326,3 +326,15 @@ def test_the_kernel_casts_the_cells_of_the_array_code(
         assert fast.geometry == slow.geometry
         np.testing.assert_array_equal(fast._log_odds, slow._log_odds)
     assert (fast._log_odds == params.log_odds_min).any() and (fast._log_odds > 0).any()
+
+
+def test_a_grid_from_a_fortran_ordered_layer_updates_like_any_other() -> None:
+    # The kernel writes through a flat view, so the grid keeps its layer C-contiguous.
+    geometry = GridGeometry(RES, -1.0, -1.0, 40, 40)
+    layer = np.linspace(-1.0, 1.0, 1600, dtype=np.float32).reshape(40, 40)
+    scan = _scan([0.6, 0.9, math.inf, 1.2], -1.0, 2.0)
+    grids = [OccupancyGrid(geometry, np.asfortranarray(layer)), OccupancyGrid(geometry, layer)]
+    for grid in grids:
+        grid.update(scan, Pose2D(0.0, 0.0, 0.3))
+    np.testing.assert_array_equal(grids[0].log_odds, grids[1].log_odds)
+    assert not np.array_equal(grids[0].log_odds, layer)
