@@ -5,8 +5,9 @@
 
 For every world and strategy it runs `semantic-explorer run`'s mission and prints a Markdown
 table (coverage, semantic accuracy, collisions, termination, wall time, path length, T90,
-T95, path to 90 % and 95 %), the default strategy's path to 95 % over the better peer's, and
-writes the table to OUT/table.md and a plot of coverage against path length per world
+T95, path to 90 % and 95 %), the default strategy's path to 95 % over the better peer's, the
+three largest semantic confusions of each run (report.json's `semantic_errors`), and writes
+the table to OUT/table.md and a plot of coverage against path length per world
 (OUT/coverage_vs_path.png).
 """
 
@@ -86,6 +87,12 @@ def main(argv: list[str] | None = None) -> None:
             )
         else:
             print(f"{_short(world)}: not every strategy reached 95 %: no path ratio")
+    for (world, strategy), report in runs.items():
+        errors = ", ".join(
+            f"{e['truth']} painted {e['painted']} {100 * e['fraction']:.1f} %"
+            for e in report["semantic_errors"][:3]
+        )
+        print(f"{_short(world)} {strategy}: largest semantic confusions: {errors or 'none'}")
     _plot(runs, out / "coverage_vs_path.png")
 
 

@@ -11,6 +11,7 @@ from mapping.errors import GridError
 from mapping.geometry import GridGeometry
 from mapping.map_files import MapFile
 from mapping.occupancy import OccupancyGrid
+from perception.categories import CATEGORIES
 
 
 class ExploredFraction:
@@ -77,6 +78,23 @@ def semantic_accuracy(
     its centre is explored free; it is correct when that cell's category equals the truth (an
     unpainted cell is wrong).
     """
+    counts = semantic_confusion(
+        categories, explored_free, geometry, truth_categories, truth_geometry
+    )
+    return float(np.trace(counts) / counts.sum())
+
+
+def semantic_confusion(
+    categories: np.ndarray,
+    explored_free: np.ndarray,
+    geometry: GridGeometry,
+    truth_categories: np.ndarray,
+    truth_geometry: GridGeometry,
+) -> np.ndarray:
+    """(C, C + 1) int64 counts of the truth cells that `semantic_accuracy` scores: row = true
+    category index, column = painted category index, the last column = left unpainted (−1).
+    C is len(CATEGORIES). Arguments as in `semantic_accuracy`; GridError when no explored free
+    cell has a ground-truth category."""
     cats = np.asarray(categories)
     free = np.asarray(explored_free)
     truth = np.asarray(truth_categories)
@@ -87,6 +105,12 @@ def semantic_accuracy(
         )
     if truth.shape != truth_geometry.shape:
         raise GridError(f"truth categories {truth.shape} do not match {truth_geometry.shape}")
+    n = len(CATEGORIES)
+    for name, values in (("painted", cats), ("truth", truth)):
+        if values.size and (values.min() < -1 or values.max() >= n):
+            raise GridError(
+                f"{name} category indices span {values.min()}..{values.max()}: expected −1..{n - 1}"
+            )
     rows, cols = np.nonzero(truth >= 0)
     centres = truth_geometry.cell_to_world(rows, cols)
     cells = geometry.world_to_cell(centres[:, 0], centres[:, 1])
@@ -95,8 +119,10 @@ def semantic_accuracy(
     seen = free[r, c]
     if not seen.any():
         raise GridError("no explored free cell has a ground-truth category: accuracy undefined")
-    correct = cats[r, c][seen] == truth[rows[inside], cols[inside]][seen]
-    return float(np.count_nonzero(correct) / correct.size)
+    painted = cats[r, c][seen].astype(np.int64)
+    true = truth[rows[inside], cols[inside]][seen].astype(np.int64)
+    painted[painted < 0] = n  # the "unpainted" column
+    return np.bincount(true * (n + 1) + painted, minlength=n * (n + 1)).reshape(n, n + 1)
 
 
 def segmentation_precision_recall(

@@ -1,5 +1,6 @@
-"""The mission's report: coverage and semantic accuracy against the simulator's ground truth,
-path, time, places, T90, collisions, termination, and median seconds per stage."""
+"""The mission's report: coverage, semantic accuracy and its largest confusions against the
+simulator's ground truth, path, time, places, T90, collisions, termination, and median seconds
+per stage."""
 
 from __future__ import annotations
 
@@ -8,10 +9,16 @@ from typing import Any
 
 import numpy as np
 
-from mapping.metrics import ExploredFraction, explored_fraction, semantic_accuracy
+from mapping.metrics import (
+    ExploredFraction,
+    explored_fraction,
+    semantic_accuracy,
+    semantic_confusion,
+)
 from mapping.occupancy import OccupancyGrid
 from mapping.semantic_map import SemanticMap
 from mission.backends.sim.world import World
+from perception.categories import CATEGORIES
 
 
 @dataclass
@@ -58,6 +65,36 @@ def semantic_accuracy_of(semantic: SemanticMap | None, grid: OccupancyGrid, worl
     )
 
 
+SEMANTIC_ERRORS_LISTED = 5
+"""How many of the largest truth → painted confusions report.json lists."""
+
+
+def semantic_errors_of(
+    semantic: SemanticMap | None, grid: OccupancyGrid, world: World
+) -> list[dict[str, Any]]:
+    """The largest confusions of the painted map against the truth, largest first: each
+    {"truth", "painted" (a category, or "none" for a scored cell left unpainted), "cells",
+    "fraction" (of the cells semantic_accuracy scores)}; [] when nothing was painted."""
+    if semantic is None or semantic.geometry != grid.geometry:
+        return []
+    counts = semantic_confusion(
+        semantic.categories, grid.free_mask(), grid.geometry, world.category_map, world.geometry
+    )
+    names = (*CATEGORIES, "none")
+    wrong = [
+        (int(counts[t, p]), CATEGORIES[t], names[p])
+        for t in range(counts.shape[0])
+        for p in range(counts.shape[1])
+        if p != t and counts[t, p] > 0
+    ]
+    wrong.sort(key=lambda w: -w[0])
+    total = int(counts.sum())
+    return [
+        {"truth": t, "painted": p, "cells": n, "fraction": n / total}
+        for n, t, p in wrong[:SEMANTIC_ERRORS_LISTED]
+    ]
+
+
 def stage_medians(stage_seconds: dict[str, list[float]]) -> dict[str, float | None]:
     """Median wall-clock seconds per execution of each stage (None when it never ran)."""
     return {
@@ -87,6 +124,7 @@ def build_report(
         "world": world.name,
         "coverage": coverage,
         "semantic_accuracy": semantic_accuracy_of(semantic, grid, world) if grid else 0.0,
+        "semantic_errors": semantic_errors_of(semantic, grid, world) if grid else [],
         "path_length_m": path_length_m,
         "sim_time_s": sim_time_s,
         "wall_time_s": wall_time_s,

@@ -10,7 +10,12 @@ import pytest
 from mapping.errors import GridError
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.map_files import MapFile
-from mapping.metrics import ExploredFraction, explored_fraction
+from mapping.metrics import (
+    ExploredFraction,
+    explored_fraction,
+    semantic_accuracy,
+    semantic_confusion,
+)
 from mapping.occupancy import OccupancyGrid
 from perception.sensors import LaserScan
 
@@ -74,3 +79,29 @@ def test_bad_truth_raises() -> None:
         explored_fraction(m, np.zeros(m.geometry.shape, bool), m.geometry)
     with pytest.raises(GridError, match="bool of shape"):
         explored_fraction(m, np.ones((3, 3), bool), m.geometry)
+
+
+def _semantic_case() -> tuple[np.ndarray, np.ndarray, GridGeometry, np.ndarray, GridGeometry]:
+    """A 1 × 5 map over a 1 × 5 truth: truth corridor, doorway, doorway, none, office; painted
+    corridor, corridor, unpainted, seminar room, office; the last cell not explored."""
+    geo = GridGeometry(0.5, 0.0, 0.0, 5, 1)
+    painted = np.array([[0, 0, -1, 5, 4]], dtype=np.int16)
+    free = np.array([[True, True, True, True, False]])
+    truth = np.array([[0, 1, 1, -1, 4]], dtype=np.int8)
+    return painted, free, geo, truth, geo
+
+
+def test_semantic_confusion_counts_scored_cells_by_truth_and_painted_category() -> None:
+    counts = semantic_confusion(*_semantic_case())
+    assert counts.shape == (8, 9) and counts.sum() == 3  # no truth at cell 3, cell 4 unseen
+    assert counts[0, 0] == 1  # corridor painted corridor
+    assert counts[1, 0] == 1  # doorway painted corridor
+    assert counts[1, 8] == 1  # doorway left unpainted
+    assert semantic_accuracy(*_semantic_case()) == pytest.approx(1 / 3)
+
+
+def test_semantic_confusion_names_an_out_of_range_category() -> None:
+    painted, free, geo, truth, tgeo = _semantic_case()
+    painted[0, 0] = 8
+    with pytest.raises(GridError, match="painted category indices span -1..8"):
+        semantic_confusion(painted, free, geo, truth, tgeo)

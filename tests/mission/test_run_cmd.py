@@ -137,3 +137,9 @@ def test_the_default_world_is_explored_to_its_targets(tmp_path: Path) -> None:
     assert report["coverage"] >= 0.95 and report["semantic_accuracy"] >= 0.90
     assert report["collisions"] == 0
     assert report["places"] == len(list((out / "places").iterdir()))
+    errors = report["semantic_errors"]  # the largest confusions, largest first
+    assert errors and [e["cells"] for e in errors] == sorted(
+        (e["cells"] for e in errors), reverse=True
+    )
+    assert all(e["truth"] != e["painted"] and e["cells"] > 0 for e in errors)
+    assert sum(e["fraction"] for e in errors) <= 1.0 - report["semantic_accuracy"] + 1e-9
