@@ -81,10 +81,13 @@ def main(argv: list[str] | None = None) -> None:
             for s in ("nearest", "explore_lite")
             if (world, s) in runs and runs[(world, s)]["path_to_95_m"] is not None
         ]
+        ran_peers = [s for s in ("nearest", "explore_lite") if (world, s) in runs]
         if ours is not None and peers:
             print(
                 f"{_short(world)}: utility path to 95 % / better peer's = {ours / min(peers):.2f}"
             )
+        elif (world, "utility") not in runs or not ran_peers:
+            print(f"{_short(world)}: utility and a peer were not both run: no path ratio")
         else:
             print(f"{_short(world)}: not every strategy reached 95 %: no path ratio")
     for (world, strategy), report in runs.items():
