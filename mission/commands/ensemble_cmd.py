@@ -1,5 +1,6 @@
 """`semantic-explorer ensemble --out OUT MODEL MODEL…`: one model file from several
-`train --train-blocks` models that share the pretrained backbone (perception.classifier.ensemble).
+`train --train-blocks` models, or ensembles of them, that share the pretrained backbone
+(perception.classifier.ensemble).
 """
 
 from __future__ import annotations
@@ -16,7 +17,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description="Writes OUT (safetensors) holding each member's trained blocks and head; "
         "the shared rest of the backbone runs once per view.",
     )
-    e.add_argument("models", nargs="+", help="two or more efficientnet_lite0 views models")
+    e.add_argument(
+        "models",
+        nargs="+",
+        help="efficientnet_lite0 views models or ensembles of them, two or more members in all",
+    )
     e.add_argument("--out", required=True, help="model file to write (.safetensors)")
     e.set_defaults(func=_run)
 

@@ -188,28 +188,42 @@ def _network_for(info: ModelInfo, path: Path) -> PlaceNet | PlaceEnsemble:
 
 
 def combine_checkpoints(paths: Sequence[str | Path]) -> tuple[PlaceEnsemble, ModelInfo]:
-    """One ensemble of two or more `train --train-blocks` checkpoints (efficientnet_lite0,
-    `views` input), each member keeping its trained blocks and head; the files are unchanged.
+    """One ensemble of two or more members from `train --train-blocks` checkpoints
+    (efficientnet_lite0, `views` input) and ensembles of them, whose members join one by one
+    (so a member can be added to the shipped model); each member keeps its trained blocks and
+    head, and the files are unchanged.
 
-    Raises ClassifierError naming a file that cannot be a member.
+    Raises ClassifierError naming a file that cannot be a member, or one whose preprocessing
+    differs from the first file's (load_checkpoint already insists on the same classes).
     """
-    if len(paths) < 2:
-        raise ClassifierError(f"an ensemble needs 2 or more model files, got {len(paths)}")
-    loaded = [load_checkpoint(p) for p in paths]
-    for path, (net, info) in zip(paths, loaded, strict=True):
-        if not (
-            isinstance(net, PlaceNet)
-            and info.trained_blocks
-            and info.arch == "efficientnet_lite0"
-            and info.input_mode == "views"
-        ):
+    members: list[tuple[PlaceNet, int]] = []
+    first: ModelInfo | None = None
+    for path in paths:
+        net, info = load_checkpoint(path)
+        if isinstance(net, PlaceNet) and info.trained_blocks:
+            found = [(net, info.trained_blocks)]
+        elif isinstance(net, PlaceEnsemble):
+            found = list(zip(net.nets, net.member_blocks, strict=True))
+        else:
+            found = []
+        if not found or info.arch != "efficientnet_lite0" or info.input_mode != "views":
             raise ClassifierError(
                 f"model file {str(path)!r} is not an efficientnet_lite0 views model with trained "
-                "blocks (train --train-blocks); only those share a backbone in an ensemble"
+                "blocks (train --train-blocks) or an ensemble of them; only those share a "
+                "backbone in an ensemble"
             )
-    first = loaded[0][1]
-    ensemble = PlaceEnsemble(first.arch, len(first.classes), [i.trained_blocks for _, i in loaded])
-    for member, (net, _) in zip(ensemble.members, loaded, strict=True):
+        if first is None:
+            first = info
+        elif info.preprocessing != first.preprocessing:
+            raise ClassifierError(
+                f"model file {str(path)!r} has preprocessing {info.preprocessing}, "
+                f"{str(paths[0])!r} {first.preprocessing}: the members share their input"
+            )
+        members.extend(found)
+    if first is None or len(members) < 2:
+        raise ClassifierError(f"an ensemble needs 2 or more members, got {len(members)}")
+    ensemble = PlaceEnsemble(first.arch, len(first.classes), [k for _, k in members])
+    for member, (net, _) in zip(ensemble.members, members, strict=True):
         member.load_state_dict(net.state_dict())
     info = ModelInfo(
         first.arch,

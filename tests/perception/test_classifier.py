@@ -290,7 +290,7 @@ def test_an_ensemble_refuses_unfit_members_and_bad_metadata(
     top = _top_model(tmp_path, "top.safetensors", 2, 1)
     with pytest.raises(ClassifierError, match="head.safetensors.*is not an efficientnet_lite0"):
         combine_checkpoints([top, head_checkpoint])
-    with pytest.raises(ClassifierError, match="2 or more model files, got 1"):
+    with pytest.raises(ClassifierError, match="2 or more members, got 1"):
         combine_checkpoints([top])
     ensemble, info = combine_checkpoints([top, top])
     save_checkpoint(ensemble, info, tmp_path / "ens.safetensors")
