@@ -75,19 +75,16 @@ def main(argv: list[str] | None = None) -> None:
         "≤ 180 s wall per world; utility path ≤ 0.9 × the better peer's"
     )
     for world in args.worlds.split(","):
-        ours = runs.get((world, "utility"), {}).get("path_to_95_m")
-        peers = [
-            runs[(world, s)]["path_to_95_m"]
-            for s in ("nearest", "explore_lite")
-            if (world, s) in runs and runs[(world, s)]["path_to_95_m"] is not None
-        ]
-        ran_peers = [s for s in ("nearest", "explore_lite") if (world, s) in runs]
+        ran = [runs[(world, s)] for s in ("nearest", "explore_lite") if (world, s) in runs]
+        if (world, "utility") not in runs or not ran:
+            print(f"{_short(world)}: utility and a peer were not both run: no path ratio")
+            continue
+        ours = runs[(world, "utility")]["path_to_95_m"]
+        peers = [r["path_to_95_m"] for r in ran if r["path_to_95_m"] is not None]
         if ours is not None and peers:
             print(
                 f"{_short(world)}: utility path to 95 % / better peer's = {ours / min(peers):.2f}"
             )
-        elif (world, "utility") not in runs or not ran_peers:
-            print(f"{_short(world)}: utility and a peer were not both run: no path ratio")
         else:
             print(f"{_short(world)}: not every strategy reached 95 %: no path ratio")
     for (world, strategy), report in runs.items():

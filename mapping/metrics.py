@@ -78,9 +78,14 @@ def semantic_accuracy(
     its centre is explored free; it is correct when that cell's category equals the truth (an
     unpainted cell is wrong).
     """
-    counts = semantic_confusion(
-        categories, explored_free, geometry, truth_categories, truth_geometry
+    return confusion_accuracy(
+        semantic_confusion(categories, explored_free, geometry, truth_categories, truth_geometry)
     )
+
+
+def confusion_accuracy(counts: np.ndarray) -> float:
+    """Fraction in [0, 1] of the cells of a `semantic_confusion` matrix painted their true
+    category (its diagonal over its sum)."""
     return float(np.trace(counts) / counts.sum())
 
 

@@ -11,8 +11,8 @@ import numpy as np
 
 from mapping.metrics import (
     ExploredFraction,
+    confusion_accuracy,
     explored_fraction,
-    semantic_accuracy,
     semantic_confusion,
 )
 from mapping.occupancy import OccupancyGrid
@@ -55,28 +55,20 @@ class CoverageTrace:
         return next((k for k, c in enumerate(self.coverage) if c >= fraction), None)
 
 
-def semantic_accuracy_of(semantic: SemanticMap | None, grid: OccupancyGrid, world: World) -> float:
-    """Fraction of the explored free cells whose painted category is the true one (0 when
-    nothing was painted)."""
-    if semantic is None or semantic.geometry != grid.geometry:
-        return 0.0
-    return semantic_accuracy(
-        semantic.categories, grid.free_mask(), grid.geometry, world.category_map, world.geometry
-    )
-
-
 SEMANTIC_ERRORS_LISTED = 5
 """How many of the largest truth → painted confusions report.json lists."""
 
 
-def semantic_errors_of(
-    semantic: SemanticMap | None, grid: OccupancyGrid, world: World
-) -> list[dict[str, Any]]:
-    """The largest confusions of the painted map against the truth, largest first: each
-    {"truth", "painted" (a category, or "none" for a scored cell left unpainted), "cells",
-    "fraction" (of the cells semantic_accuracy scores)}; [] when nothing was painted."""
-    if semantic is None or semantic.geometry != grid.geometry:
-        return []
+def semantic_figures(
+    semantic: SemanticMap | None, grid: OccupancyGrid | None, world: World
+) -> tuple[float, list[dict[str, Any]]]:
+    """The semantic map against the truth, from one count of its scored cells: the fraction of
+    the explored free cells painted their true category, and the SEMANTIC_ERRORS_LISTED largest
+    confusions, largest first, each {"truth", "painted" (a category, or "none" for a scored
+    cell left unpainted), "cells", "fraction" (of the scored cells)}. (0.0, []) when nothing
+    was painted on the grid as it is."""
+    if grid is None or semantic is None or semantic.geometry != grid.geometry:
+        return 0.0, []
     counts = semantic_confusion(
         semantic.categories, grid.free_mask(), grid.geometry, world.category_map, world.geometry
     )
@@ -89,10 +81,11 @@ def semantic_errors_of(
     ]
     wrong.sort(key=lambda w: -w[0])
     total = int(counts.sum())
-    return [
+    errors = [
         {"truth": t, "painted": p, "cells": n, "fraction": n / total}
         for n, t, p in wrong[:SEMANTIC_ERRORS_LISTED]
     ]
+    return confusion_accuracy(counts), errors
 
 
 def stage_medians(stage_seconds: dict[str, list[float]]) -> dict[str, float | None]:
@@ -120,11 +113,12 @@ def build_report(
 ) -> dict[str, Any]:
     """report.json's content."""
     coverage = explored_fraction(grid, world.reachable_free, world.geometry) if grid else 0.0
+    accuracy, errors = semantic_figures(semantic, grid, world)
     return {
         "world": world.name,
         "coverage": coverage,
-        "semantic_accuracy": semantic_accuracy_of(semantic, grid, world) if grid else 0.0,
-        "semantic_errors": semantic_errors_of(semantic, grid, world) if grid else [],
+        "semantic_accuracy": accuracy,
+        "semantic_errors": errors,
         "path_length_m": path_length_m,
         "sim_time_s": sim_time_s,
         "wall_time_s": wall_time_s,

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from mapping.geometry import GridGeometry
-from mission.report import SEMANTIC_ERRORS_LISTED, semantic_accuracy_of, semantic_errors_of
+from mapping.metrics import semantic_accuracy
+from mission.report import SEMANTIC_ERRORS_LISTED, semantic_figures
 
 
 def _case(painted: list[int], truth: list[int]) -> tuple[Any, Any, Any]:
@@ -24,22 +25,27 @@ def _case(painted: list[int], truth: list[int]) -> tuple[Any, Any, Any]:
 def test_the_largest_confusions_come_first_with_their_share() -> None:
     # truth: 3 doorway cells painted corridor, 2 office cells unpainted, 1 corridor as office.
     case = _case([0, 0, 0, -1, -1, 4, 0, 4], [1, 1, 1, 4, 4, 0, 0, 4])
-    errors = semantic_errors_of(*case)
+    accuracy, errors = semantic_figures(*case)
     assert errors == [
         {"truth": "doorway", "painted": "corridor", "cells": 3, "fraction": 3 / 8},
         {"truth": "office", "painted": "none", "cells": 2, "fraction": 2 / 8},
         {"truth": "corridor", "painted": "office", "cells": 1, "fraction": 1 / 8},
     ]
-    assert semantic_accuracy_of(*case) == pytest.approx(1.0 - sum(e["fraction"] for e in errors))
+    assert accuracy == pytest.approx(1.0 - sum(e["fraction"] for e in errors))
+    semantic, grid, world = case
+    assert accuracy == semantic_accuracy(
+        semantic.categories, grid.free_mask(), grid.geometry, world.category_map, world.geometry
+    )
 
 
 def test_only_the_largest_confusions_are_listed() -> None:
     painted = [0] * 7  # every truth category but corridor, painted corridor: 7 confusions
-    errors = semantic_errors_of(*_case(painted, list(range(1, 8))))
+    _, errors = semantic_figures(*_case(painted, list(range(1, 8))))
     assert len(errors) == SEMANTIC_ERRORS_LISTED
 
 
-def test_a_map_painted_on_another_geometry_has_no_errors_listed() -> None:
+def test_a_map_painted_on_another_geometry_scores_nothing() -> None:
     semantic, grid, world = _case([0, 1], [0, 1])
     semantic.geometry = GridGeometry(0.5, 0.0, 0.0, 3, 1)
-    assert semantic_errors_of(semantic, grid, world) == []
+    assert semantic_figures(semantic, grid, world) == (0.0, [])
+    assert semantic_figures(None, grid, world) == (0.0, [])
