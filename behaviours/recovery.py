@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from py_trees.common import Access, Status
 
 from behaviours import keys
@@ -32,6 +33,48 @@ class NeedsRecovery(RobotBehaviour):
             return Status.SUCCESS
         self.feedback_message = "clear"
         return Status.FAILURE
+
+
+CONTACT_HALF_ARC_RAD = math.pi / 3
+"""The bumper (the Kobuki's three cells span the front half) says only that it was pressed:
+a contact is marked along this half-angle either side of the heading."""
+CONTACT_STEP_RAD = math.pi / 12
+"""Spacing of the marked points along that arc (5 cm apart at the robot's radius)."""
+
+
+class MarkContact(RobotBehaviour):
+    """ "Mark the contact": when ROBOT_BUMPED, mark an arc ahead of the robot, at its contact
+    distance (SafetyParams.contact_m) plus half a cell, ±CONTACT_HALF_ARC_RAD about the
+    heading, as contacts in MAP_OCCUPANCY (OccupancyGrid.mark_contacts: occupied whatever the
+    laser says later), so that the planner and the follower go round what the camera did not
+    see. Ahead, because the follower drives forwards and backing up only goes where the map
+    shows free space. Reads ROBOT_BUMPED; writes MAP_OCCUPANCY (the grid, in place). SUCCESS,
+    also when only stuck (nothing to mark). Instant.
+    """
+
+    def __init__(self, name: str = "Mark the contact", safety: SafetyParams | None = None):
+        super().__init__(name)
+        self.safety = safety or SafetyParams()
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.ROBOT_BUMPED, access=Access.READ)
+        self.bb.register_key(key=keys.MAP_OCCUPANCY, access=Access.WRITE)
+
+    def update(self) -> Status:
+        bumped = self.bb.exists(keys.ROBOT_BUMPED) and self.bb.get(keys.ROBOT_BUMPED)
+        if not bumped or not self.bb.exists(keys.MAP_OCCUPANCY):
+            self.feedback_message = "no contact to mark"
+            return Status.SUCCESS
+        grid = self.bb.get(keys.MAP_OCCUPANCY)
+        pose = self.robot.pose.pose_map()
+        reach_m = self.safety.contact_m + 0.5 * grid.geometry.resolution_m
+        n = round(CONTACT_HALF_ARC_RAD / CONTACT_STEP_RAD)
+        angles = pose.yaw_rad + CONTACT_STEP_RAD * np.arange(-n, n + 1)
+        points = np.stack(
+            [pose.x_m + reach_m * np.cos(angles), pose.y_m + reach_m * np.sin(angles)], axis=1
+        )
+        grid.mark_contacts(points)
+        self.feedback_message = f"contact marked ahead of ({pose.x_m:.2f}, {pose.y_m:.2f})"
+        return Status.SUCCESS
 
 
 class TimedMotion(RobotBehaviour):

@@ -54,8 +54,10 @@ class IntegrateDepth(RobotBehaviour):
     band spans the robot's height. `occupancy` is the inverse sensor model of a new grid.
     With a laser among the robot's ports its scans are used instead of the camera's (+inf
     beams clear to range_max, REP 117), and with a mapper (SLAM's /map) its grid is taken as
-    MAP_OCCUPANCY as it is. SUCCESS, or FAILURE when the camera's depth frames are not exact
-    up to the band's top (DepthFrame.exact_below_m).
+    MAP_OCCUPANCY as it is, with the contacts of the previous grid that lie on it
+    (OccupancyGrid.mark_contacts: the mapper does not know what the bumper felt). SUCCESS, or
+    FAILURE when the camera's depth frames are not exact up to the band's top
+    (DepthFrame.exact_below_m).
     """
 
     def __init__(
@@ -86,7 +88,15 @@ class IntegrateDepth(RobotBehaviour):
     def update(self) -> Status:
         robot = self.robot
         if robot.map is not None:  # a mapper on the robot (SLAM) owns the grid
-            self.bb.set(keys.MAP_OCCUPANCY, robot.map.occupancy())
+            grid = robot.map.occupancy()
+            previous = (
+                self.bb.get(keys.MAP_OCCUPANCY) if self.bb.exists(keys.MAP_OCCUPANCY) else None
+            )
+            if previous is not None and previous is not grid:  # the bumper's contacts are ours
+                contacts = previous.contacts
+                cells = grid.geometry.world_to_cell(contacts[:, 0], contacts[:, 1])
+                grid.mark_contacts(contacts[grid.geometry.contains(cells[:, 0], cells[:, 1])])
+            self.bb.set(keys.MAP_OCCUPANCY, grid)
             self.feedback_message = "map from the robot's mapper"
             return Status.SUCCESS
         frame: DepthFrame | None = None

@@ -75,6 +75,11 @@ class OccupancyGrid:
     Build one with `OccupancyGrid.growing(resolution_m)` (starts empty and grows, keeping
     its cells on the lattice of multiples of the resolution) or
     `OccupancyGrid.fixed(geometry)` (beams outside the bounds are cut off).
+
+    Contacts (`mark_contacts`, or `contacts` here: (K, 2) [m, map frame]) are obstacles the
+    bumper felt: their cells are occupied at the log-odds maximum and stay so, whatever the
+    scans say, since what a bumper meets (a chair's star base, a low step) is what the laser
+    does not see.
     """
 
     def __init__(
@@ -84,11 +89,13 @@ class OccupancyGrid:
         *,
         params: OccupancyParams | None = None,
         grows: bool = False,
+        contacts: np.ndarray | None = None,
     ) -> None:
         self._params = params or OccupancyParams()
         self._grows = grows
         self._geometry = geometry
         self._revision = 0
+        self._contacts = np.zeros((0, 2))
         if log_odds is None:
             self._log_odds = np.zeros(geometry.shape, dtype=np.float32)
         else:
@@ -103,6 +110,8 @@ class OccupancyGrid:
                 self._params.log_odds_min,
                 self._params.log_odds_max,
             )
+        if contacts is not None:
+            self.mark_contacts(contacts)
 
     @staticmethod
     def growing(resolution_m: float = 0.05, params: OccupancyParams | None = None) -> OccupancyGrid:
@@ -144,10 +153,21 @@ class OccupancyGrid:
         view.flags.writeable = False
         return view
 
+    @property
+    def contacts(self) -> np.ndarray:
+        """(K, 2) float64 [m, map frame]: the points marked by `mark_contacts`, read-only."""
+        view = self._contacts.view()
+        view.flags.writeable = False
+        return view
+
     def copy(self) -> OccupancyGrid:
         """An independent copy."""
         return OccupancyGrid(
-            self._geometry, self._log_odds.copy(), params=self._params, grows=self._grows
+            self._geometry,
+            self._log_odds.copy(),
+            params=self._params,
+            grows=self._grows,
+            contacts=self._contacts,
         )
 
     def probability(self) -> np.ndarray:
@@ -176,6 +196,31 @@ class OccupancyGrid:
         return values
 
     # ----------------------------------------------------------------- updates
+    def mark_contacts(self, points_xy_m: np.ndarray) -> None:
+        """Mark (K, 2) points [m, map frame] where the bumper met an obstacle: their cells
+        become occupied at the log-odds maximum, now and after every later `update`. A
+        growing grid grows to take them in; GridError for non-finite points, or points outside
+        a fixed grid."""
+        points = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
+        if not np.all(np.isfinite(points)):
+            raise GridError(f"contact points {points.tolist()} must be finite")
+        if points.size == 0:
+            return
+        if self._grows:
+            lo, hi = points.min(axis=0), points.max(axis=0)
+            self._grow_to_cover(float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
+        cells = self._geometry.world_to_cell(points[:, 0], points[:, 1])
+        if not np.all(self._geometry.contains(cells[:, 0], cells[:, 1])):
+            raise GridError(f"contact points {points.tolist()} lie outside the grid")
+        self._contacts = np.concatenate([self._contacts, points])
+        self._pin_contacts()
+        self._revision += 1
+
+    def _pin_contacts(self) -> None:
+        if self._contacts.size:
+            cells = self._geometry.world_to_cell(self._contacts[:, 0], self._contacts[:, 1])
+            self._log_odds[cells[:, 0], cells[:, 1]] = np.float32(self._params.log_odds_max)
+
     def update(
         self,
         scan: LaserScan,
@@ -252,6 +297,7 @@ class OccupancyGrid:
                 max(pose.y_m, float(end_y.max())),
             )
         self._cast(pose, end_x, end_y, hit, clear_from[usable] / length_m)
+        self._pin_contacts()
         self._revision += 1
         return int(length_m.size)
 

@@ -14,7 +14,9 @@ capture times, logged when the place is finished), a place event (JSON on
 /semantic_explorer/place), /map and /semantic_map (latched). Once: a mission event with the
 mapping parameters; on change: the scan's float64 geometry (LaserScan's fields are float32);
 per scan whose beams clear only from some range on (SENSOR_CLEAR_FROM > 0, a camera blind
-near the robot): a scan_clearing event {stamp_ns, beams: [i], clear_from_m: [m]}.
+near the robot): a scan_clearing event {stamp_ns, beams: [i], clear_from_m: [m]}. When the
+bumper's contacts were marked in the grid (OccupancyGrid.contacts grew): a contact event
+{points_m: [[x, y], ...]}, the new points in the map frame.
 """
 
 from __future__ import annotations
@@ -131,6 +133,7 @@ class MissionRecorder:
         self._last_pose: tuple[float, Pose2D] | None = None
         self._started = False
         self._static_written = False
+        self._contacts_written = 0
 
     @property
     def path(self) -> Path:
@@ -162,6 +165,11 @@ class MissionRecorder:
         pose: Pose2D | None = blackboard.get(keys.ROBOT_POSE)
         if pose is not None and (self._last_pose is None or t > self._last_pose[0]):
             self._write_pose(pose, t)
+        grid = blackboard.get(keys.MAP_OCCUPANCY)
+        if grid is not None and len(grid.contacts) > self._contacts_written:
+            new = grid.contacts[self._contacts_written :]
+            self.writer.write_json(self.topics.contact, {"points_m": new.tolist()}, t)
+            self._contacts_written = len(grid.contacts)
         scan: LaserScan | None = blackboard.get(keys.SENSOR_SCAN)
         if scan is None or scan is self._last_scan:
             return

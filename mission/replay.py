@@ -6,8 +6,10 @@ Poses: the TF chain map → odom → base_link (map = odom when the bag has no m
 the poses around it (no pose within `max_pose_gap_s` of it: the scan is skipped, no_pose).
 Scans follow REP 117: +inf = no return, clear to range_max; NaN = no return, clear nothing.
 A scan_geometry event (our bags) restores the float64 angles that LaserScan rounds to float32,
-a scan_clearing event the ranges below which a beam clears nothing. A scan is integrated once
-a message logged after its stamp arrives (so every message of its tick is in) or at the end.
+a scan_clearing event the ranges below which a beam clears nothing, a contact event the
+points the bumper met (OccupancyGrid.mark_contacts, as the live grid had them). A scan is
+integrated once a message logged after its stamp arrives (so every message of its tick is in)
+or at the end.
 
 Places: from the place events of our bags (the 8 views named by their stamps, the measured
 yaws; annotated on the grid as it was when the live mission annotated it); in a bag without
@@ -298,6 +300,8 @@ class Replay:
                 self.clear_from[int(doc["stamp_ns"])] = (beams, values)
             except (KeyError, TypeError, ValueError) as err:
                 self.problems.add(INVALID, t.scan_clearing, f"scan_clearing event: {err}")
+        elif m.topic == t.contact:
+            self._contact_event(m.value)
         elif m.topic == t.mission:
             self._mission_event(m.value)
         elif m.topic == t.scan_geometry:
@@ -390,6 +394,16 @@ class Replay:
                 return
             self.pending_scans.popleft()
             self._integrate(scan, stamp)
+
+    def _contact_event(self, doc: Any) -> None:
+        """Mark the bumper's contact points in the grid (a growing one if none yet)."""
+        try:
+            points = np.asarray(doc["points_m"], dtype=np.float64).reshape(-1, 2)
+            if self.grid is None:
+                self.grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
+            self.grid.mark_contacts(points)
+        except (KeyError, TypeError, ValueError, MappingError) as err:
+            self.problems.add(INVALID, self.topics.contact, f"contact event: {err}")
 
     def _integrate(self, scan: LaserScan, stamp_ns: int) -> None:
         pose = self.poses.at(stamp_ns)
@@ -555,6 +569,9 @@ def replay_bag(
     topics, frames = topics or BagTopics(), frames or BagFrames()
     wanted = [topics.tf, topics.odom, topics.scan, topics.color, topics.depth, topics.camera_info]
     wanted += list(topics.events())
+    available = bag_topics(src)
+    if topics.contact in available:  # only a mission that bumped has contacts
+        wanted.append(topics.contact)
     messages, problems = read_bag(src, wanted)
     out.mkdir(parents=True, exist_ok=True)
     log = mission_log(out, "replay")
@@ -563,7 +580,7 @@ def replay_bag(
         from perception.classifier.shipped_model import shipped_model_path
 
         classifier = PlaceClassifier(model or shipped_model_path(), runtime=runtime)
-    has_events = topics.place in bag_topics(src)
+    has_events = topics.place in available
     replay = Replay(
         out, classifier, problems, topics, frames, log, turn=turn, find_turns=not has_events
     )

@@ -65,6 +65,7 @@ def save_state(
     np.savez(
         tmp,
         log_odds=grid.log_odds,
+        contacts=grid.contacts,
         geometry=np.array([g.resolution_m, g.origin_x_m, g.origin_y_m, g.width, g.height]),
         obs_pose=np.array([[o.pose.x_m, o.pose.y_m, o.pose.yaw_rad] for o in obs]).reshape(-1, 3),
         obs_p=np.array([o.probabilities for o in obs]).reshape(-1, 8),
@@ -90,7 +91,11 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
         with np.load(path) as d:
             res, ox, oy, w, h = d["geometry"].tolist()
             geometry = GridGeometry(res, ox, oy, int(w), int(h))
-            grid = OccupancyGrid(geometry, d["log_odds"], params=occupancy, grows=True)
+            # checkpoints written before contacts were marked have none
+            contacts = d["contacts"] if "contacts" in d.files else None
+            grid = OccupancyGrid(
+                geometry, d["log_odds"], params=occupancy, grows=True, contacts=contacts
+            )
             observations = tuple(
                 PlaceObservation(Pose2D(*p), prob)
                 for p, prob in zip(d["obs_pose"].tolist(), d["obs_p"], strict=True)

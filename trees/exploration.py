@@ -32,7 +32,7 @@ from behaviours.place import (
     SegmentRooms,
     StitchPanorama,
 )
-from behaviours.recovery import NeedsRecovery, back_up, spin, wait
+from behaviours.recovery import MarkContact, NeedsRecovery, back_up, spin, wait
 from behaviours.sense import IntegrateDepth, UpdatePose
 from mapping.costmap import CostmapParams
 from mapping.exploration import ExplorationParams
@@ -110,13 +110,14 @@ def create_observe_place(params: TreeParams, name: str) -> py_trees.behaviour.Be
 
 
 def create_recovery(params: TreeParams) -> py_trees.behaviour.Behaviour:
-    """Bumped or stuck? → back up → spin → wait → clear the failure."""
+    """Bumped or stuck? → mark the contact → back up → spin → wait → clear the failure."""
     r = params.recovery
     return Sequence(
         "Recover",
         memory=True,
         children=[
             NeedsRecovery(),
+            MarkContact(safety=params.safety),
             back_up(r.back_up_m, safety=params.safety),
             spin(r.spin_rad),
             wait(r.wait_s),

@@ -27,6 +27,9 @@ class BagTopics:
     """std_msgs/String JSON: the scan's angles and limits in float64, on change."""
     scan_clearing: str = "/semantic_explorer/scan_clearing"
     """std_msgs/String JSON per scan whose beams clear only from some range on."""
+    contact: str = "/semantic_explorer/contact"
+    """std_msgs/String JSON when the bumper's contacts were marked in the grid (only in the bags
+    of missions that bumped into something)."""
     tf_static: str = "/tf_static"
     """tf2_msgs/TFMessage, latched, once: base → laser and base → camera optical frame, so
     Foxglove and RViz place /scan and the images (replay does not need it)."""
@@ -45,7 +48,8 @@ class BagTopics:
         )
 
     def events(self) -> tuple[str, ...]:
-        """Our own JSON event topics (place, mission, scan_geometry, scan_clearing)."""
+        """Our own JSON event topics that every bag of ours has (place, mission, scan_geometry,
+        scan_clearing; `contact` only a mission that bumped into something)."""
         return (self.place, self.mission, self.scan_geometry, self.scan_clearing)
 
 

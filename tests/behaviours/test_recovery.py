@@ -96,3 +96,39 @@ def test_a_robot_behaviour_ticked_without_setup_names_itself() -> None:
         wait(1.0).tick_once()
     with pytest.raises(TypeError, match=r"Wait: setup\(\) needs robot=\.\.\., got .not a robot."):
         wait(1.0).setup(robot="not a robot")
+
+
+def test_a_bump_marks_an_arc_ahead_of_the_robot_and_being_stuck_marks_nothing() -> None:
+    import numpy as np
+
+    from behaviours.recovery import MarkContact
+    from mapping.geometry import GridGeometry, Pose2D
+    from mapping.occupancy import OccupancyGrid
+
+    grid = OccupancyGrid(
+        GridGeometry(0.05, -2.0, -2.0, 80, 80), np.full((80, 80), -2.0, np.float32)
+    )
+    bb = py_trees.blackboard.Client(name="map")
+    for key in (keys.MAP_OCCUPANCY, keys.ROBOT_BUMPED):
+        bb.register_key(key=key, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, grid)
+    bb.set(keys.ROBOT_BUMPED, False)
+    robot = FakeRobot(Pose2D(0.5, 0.0, math.pi / 2))  # facing +y
+    leaf = MarkContact()
+    leaf.setup(robot=robot.ports())
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS and leaf.feedback_message == "no contact to mark"
+    assert grid.contacts.shape == (0, 2)
+    bb.set(keys.ROBOT_BUMPED, True)
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS
+    points = grid.contacts
+    assert points.shape == (9, 2)
+    reach = np.hypot(points[:, 0] - 0.5, points[:, 1])
+    assert np.allclose(reach, 0.19 + 0.025)
+    bearing = np.arctan2(points[:, 1], points[:, 0] - 0.5) - math.pi / 2
+    assert np.isclose(bearing.min(), -math.pi / 3) and np.isclose(bearing.max(), math.pi / 3)
+    cells = grid.geometry.world_to_cell(points[:, 0], points[:, 1])
+    assert grid.occupied_mask()[cells[:, 0], cells[:, 1]].all()
+    behind = grid.geometry.world_to_cell(0.5, -0.215)
+    assert grid.free_mask()[behind[0], behind[1]]

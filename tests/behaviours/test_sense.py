@@ -119,3 +119,21 @@ def test_a_laser_port_replaces_the_virtual_scan_and_a_mapper_the_grid() -> None:
     leaf.tick_once()
     assert leaf.status == Status.SUCCESS
     assert leaf.bb.get(keys.MAP_OCCUPANCY) is MapperRobot.grid
+
+
+def test_the_bumpers_contacts_outlive_the_mappers_new_grids() -> None:
+    writer = py_trees.blackboard.Client(name="w")
+    writer.register_key(key=keys.MAP_OCCUPANCY, access=Access.WRITE)
+    felt = OccupancyGrid.growing(0.05)
+    felt.mark_contacts(np.array([[0.22, 0.22], [9.0, 9.0]]))  # the second lies off the map
+    writer.set(keys.MAP_OCCUPANCY, felt)
+    mapper = MapperRobot()
+    mapper.grid = OccupancyGrid(
+        GridGeometry(0.05, 0.0, 0.0, 10, 10), np.full((10, 10), -2.0, np.float32)
+    )
+    leaf = IntegrateDepth(name="with mapper and contacts")
+    leaf.setup(robot=replace(mapper.ports(), map=mapper))
+    leaf.tick_once()
+    grid = leaf.bb.get(keys.MAP_OCCUPANCY)
+    assert grid.contacts.tolist() == [[0.22, 0.22]]
+    assert grid.occupied_mask().sum() == 1 and grid.occupied_mask()[4, 4]

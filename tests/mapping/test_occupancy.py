@@ -338,3 +338,33 @@ def test_a_grid_from_a_fortran_ordered_layer_updates_like_any_other() -> None:
         grid.update(scan, Pose2D(0.0, 0.0, 0.3))
     np.testing.assert_array_equal(grids[0].log_odds, grids[1].log_odds)
     assert not np.array_equal(grids[0].log_odds, layer)
+
+
+def test_contacts_stay_occupied_through_clearing_scans_growth_and_copies() -> None:
+    g = OccupancyGrid.growing(RES)
+    # a beam along +x to 2.0 m clears through a contact at x = 1.0 m, which stays occupied
+    g.mark_contacts(np.array([[1.0, 0.0]]))
+    beam = LaserScan(0.0, 0.0, 0.1, 0.05, 3.5, np.array([2.0], dtype=np.float32))
+    for _ in range(20):
+        g.update(beam, Pose2D(0.0, 0.0, 0.0))
+    r, c = g.geometry.world_to_cell(1.0, 0.0)
+    before = g.geometry.world_to_cell(0.8, 0.0)
+    assert g.log_odds[r, c] == g.params.log_odds_max
+    assert g.free_mask()[before[0], before[1]]  # the rest of the beam was cleared
+    # growth moves the cell, the contact goes with it; copies keep it
+    g.update(beam, Pose2D(-6.0, 0.0, 0.0))
+    r, c = g.geometry.world_to_cell(1.0, 0.0)
+    assert g.occupied_mask()[r, c]
+    copy = g.copy()
+    copy.update(beam, Pose2D(0.0, 0.0, 0.0))
+    assert copy.occupied_mask()[r, c] and copy.contacts.tolist() == [[1.0, 0.0]]
+    assert not g.contacts.flags.writeable
+
+
+def test_contacts_refuse_bad_points() -> None:
+    g = OccupancyGrid.fixed(GridGeometry(RES, 0.0, 0.0, 10, 10))
+    with pytest.raises(GridError, match=r"contact points \[\[nan, 0.1\]\] must be finite"):
+        g.mark_contacts(np.array([[np.nan, 0.1]]))
+    with pytest.raises(GridError, match=r"contact points \[\[5.0, 0.1\]\] lie outside the grid"):
+        g.mark_contacts(np.array([[5.0, 0.1]]))
+    assert g.contacts.shape == (0, 2) and g.revision == 0

@@ -186,3 +186,28 @@ def test_a_folder_that_is_not_a_bag_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(BagError):
         replay_bag(tmp_path, tmp_path / "out", classifier=FakeClassifier())
     assert main(["replay", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 1
+
+
+def test_contact_events_mark_the_replayed_grid_and_a_bad_one_is_one_line(tmp_path: Path) -> None:
+    t = BagTopics()
+    with BagWriter(tmp_path / "contacts") as bag:
+        bag.write_json(t.mission, {"resolution_m": 0.05}, 0.05)
+        for k in range(10):
+            stamp = 0.1 * (k + 1)
+            _write_tf(bag, _pose(k), stamp)
+            bag.write_scan(_room_scan(_pose(k), stamp))
+            if k == 3:  # the bumper met something the scans then pass through
+                bag.write_json(t.contact, {"points_m": [[2.5, 2.0], [2.5, 2.05]]}, stamp)
+            if k == 6:
+                bag.write_json(t.contact, {"points_m": "here"}, stamp)
+    result = replay_bag(tmp_path / "contacts", tmp_path / "out", classifier=FakeClassifier())
+    lines = result.report["problem_lines"]
+    assert result.report["problems"][INVALID] == 1, lines  # (the bag lacks images: missing)
+    ours = [line for line in lines if line.startswith(f"{t.contact}:")]
+    assert len(ours) == 1 and "contact event" in ours[0], lines
+    grid = result.grid
+    assert grid is not None and grid.contacts.tolist() == [[2.5, 2.0], [2.5, 2.05]]
+    cells = grid.geometry.world_to_cell(grid.contacts[:, 0], grid.contacts[:, 1])
+    assert grid.occupied_mask()[cells[:, 0], cells[:, 1]].all()
+    beside = grid.geometry.world_to_cell(2.5, 1.8)
+    assert grid.free_mask()[beside[0], beside[1]]  # the scans cleared the room around them

@@ -1,0 +1,49 @@
+"""The bumper's contacts outlive a resume and go into the bag (the grid's `contacts`)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from behaviours import keys
+from mapping.geometry import Pose2D
+from mapping.occupancy import OccupancyGrid, OccupancyParams
+from mission.bags import BagTopics, read_bag
+from mission.recording import MissionRecorder
+from mission.resume import load_state, save_state
+
+POINTS = [[1.0, 0.5], [1.05, 0.5]]
+
+
+def _grid() -> OccupancyGrid:
+    grid = OccupancyGrid.growing(0.05)
+    grid.mark_contacts(np.array(POINTS))
+    return grid
+
+
+def test_a_resumed_grid_keeps_its_contacts(tmp_path: Path) -> None:
+    board = {keys.MAP_OCCUPANCY: _grid(), keys.MISSION_START: Pose2D(0.0, 0.0, 0.0)}
+    save_state(
+        tmp_path, board, pose=Pose2D(0.2, 0.0, 0.0), time_s=3.0, path_length_m=0.2,
+        collisions=1, trace=([0.0], [0.0], [0.0]),
+    )  # fmt: skip
+    state = load_state(tmp_path, OccupancyParams())
+    assert state.grid.contacts.tolist() == POINTS
+    # and the laser cannot clear them after the resume either
+    cells = state.grid.geometry.world_to_cell(1.0, 0.5)
+    assert state.grid.log_odds[cells[0], cells[1]] == state.grid.params.log_odds_max
+
+
+def test_new_contacts_are_recorded_once_as_a_contact_event(tmp_path: Path) -> None:
+    grid = _grid()
+    board = {keys.MAP_OCCUPANCY: grid, keys.ROBOT_POSE: Pose2D(0.8, 0.5, 0.0)}
+    with MissionRecorder(tmp_path / "bag", {"resolution_m": 0.05}) as recorder:
+        recorder.on_tick(board, 1.0)
+        recorder.on_tick(board, 1.2)  # nothing new: no second event
+        grid.mark_contacts(np.array([[2.0, 0.5]]))
+        recorder.on_tick(board, 1.4)
+    messages, _ = read_bag(tmp_path / "bag", [BagTopics().contact])
+    docs = [m.value if isinstance(m.value, dict) else json.loads(m.value) for m in messages]
+    assert docs == [{"points_m": POINTS}, {"points_m": [[2.0, 0.5]]}]
