@@ -43,7 +43,7 @@ CONTACT_STEP_RAD = math.pi / 12
 
 
 class MarkContact(RobotBehaviour):
-    """ "Mark the contact": when ROBOT_BUMPED, mark an arc ahead of the robot, at its contact
+    """Leaf "Mark the contact": when ROBOT_BUMPED, mark an arc ahead of the robot, at its contact
     distance (SafetyParams.contact_m) plus half a cell, ±CONTACT_HALF_ARC_RAD about the
     heading, as contacts in MAP_OCCUPANCY (OccupancyGrid.mark_contacts: occupied whatever the
     laser says later), so that the planner and the follower go round what the camera did not

@@ -55,7 +55,7 @@ class IntegrateDepth(RobotBehaviour):
     With a laser among the robot's ports its scans are used instead of the camera's (+inf
     beams clear to range_max, REP 117), and with a mapper (SLAM's /map) its grid is taken as
     MAP_OCCUPANCY as it is, with the contacts of the previous grid that lie on it
-    (OccupancyGrid.mark_contacts: the mapper does not know what the bumper felt). SUCCESS, or
+    (OccupancyGrid.mark_contacts_of: the mapper does not know what the bumper felt). SUCCESS, or
     FAILURE when the camera's depth frames are not exact up to the band's top
     (DepthFrame.exact_below_m).
     """
@@ -93,9 +93,7 @@ class IntegrateDepth(RobotBehaviour):
                 self.bb.get(keys.MAP_OCCUPANCY) if self.bb.exists(keys.MAP_OCCUPANCY) else None
             )
             if previous is not None and previous is not grid:  # the bumper's contacts are ours
-                contacts = previous.contacts
-                cells = grid.geometry.world_to_cell(contacts[:, 0], contacts[:, 1])
-                grid.mark_contacts(contacts[grid.geometry.contains(cells[:, 0], cells[:, 1])])
+                grid.mark_contacts_of(previous)
             self.bb.set(keys.MAP_OCCUPANCY, grid)
             self.feedback_message = "map from the robot's mapper"
             return Status.SUCCESS

@@ -13,16 +13,17 @@ length per world (OUT/coverage_vs_path.png, one line per seed and strategy).
 
 A floor plan's seed draws the robot's start, the furnishing and the room categories (the
 default world is one fixed building whatever the seed), so one seed is one start of a chaotic
-process: with several seeds the bench also prints, per world,
-each strategy's mean path to 95 % over the seeds that every strategy completed, and the ratio
-of those means. `--jobs N` runs N missions at once (spawned processes): the paths are the
-same as one at a time, but the wall times are then not the targets' figure.
+process: with several seeds the bench also prints, per world, each strategy's mean path to
+95 % over the seeds that every strategy completed, and the ratio of those means. `--jobs N`
+runs N missions at once (spawned processes): the paths are the same as one at a time, but the
+wall times are then not the targets' figure.
 """
 
 from __future__ import annotations
 
 import argparse
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 PLANS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "floorplans"
@@ -82,7 +83,7 @@ def _run_all(runs: list[Run], jobs: int, max_sim_time_s: float, out: Path) -> li
 
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(jobs, mp_context=context) as pool:
-        return list(pool.map(_run, runs, [max_sim_time_s] * len(runs), [out] * len(runs)))
+        return list(pool.map(partial(_run, max_sim_time_s=max_sim_time_s, out=out), runs))
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -111,7 +111,7 @@ class OccupancyGrid:
                 self._params.log_odds_max,
             )
         if contacts is not None:
-            self.mark_contacts(contacts)
+            self._add_contacts(contacts)
 
     @staticmethod
     def growing(resolution_m: float = 0.05, params: OccupancyParams | None = None) -> OccupancyGrid:
@@ -201,11 +201,23 @@ class OccupancyGrid:
         become occupied at the log-odds maximum, now and after every later `update`. A
         growing grid grows to take them in; GridError for non-finite points, or points outside
         a fixed grid."""
+        if self._add_contacts(points_xy_m):
+            self._revision += 1
+
+    def mark_contacts_of(self, other: OccupancyGrid) -> None:
+        """Mark the contacts of `other` that lie on this grid (a SLAM node's new map takes
+        over what the bumper felt on the last one; those off it are dropped)."""
+        points = other.contacts
+        cells = self._geometry.world_to_cell(points[:, 0], points[:, 1])
+        self.mark_contacts(points[self._geometry.contains(cells[:, 0], cells[:, 1])])
+
+    def _add_contacts(self, points_xy_m: np.ndarray) -> bool:
+        """mark_contacts without the revision (a new grid starts at 0); whether any were added."""
         points = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
         if not np.all(np.isfinite(points)):
             raise GridError(f"contact points {points.tolist()} must be finite")
         if points.size == 0:
-            return
+            return False
         if self._grows:
             lo, hi = points.min(axis=0), points.max(axis=0)
             self._grow_to_cover(float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
@@ -214,7 +226,7 @@ class OccupancyGrid:
             raise GridError(f"contact points {points.tolist()} lie outside the grid")
         self._contacts = np.concatenate([self._contacts, points])
         self._pin_contacts()
-        self._revision += 1
+        return True
 
     def _pin_contacts(self) -> None:
         if self._contacts.size:

@@ -395,13 +395,17 @@ class Replay:
             self.pending_scans.popleft()
             self._integrate(scan, stamp)
 
+    def _grid(self) -> OccupancyGrid:
+        """The grid being rebuilt, a growing one from the first scan or contact on."""
+        if self.grid is None:
+            self.grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
+        return self.grid
+
     def _contact_event(self, doc: Any) -> None:
         """Mark the bumper's contact points in the grid (a growing one if none yet)."""
         try:
             points = np.asarray(doc["points_m"], dtype=np.float64).reshape(-1, 2)
-            if self.grid is None:
-                self.grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
-            self.grid.mark_contacts(points)
+            self._grid().mark_contacts(points)
         except (KeyError, TypeError, ValueError, MappingError) as err:
             self.problems.add(INVALID, self.topics.contact, f"contact event: {err}")
 
@@ -411,8 +415,7 @@ class Replay:
             self.problems.add(NO_POSE, self.topics.scan, "no pose within the gap")
             return
         self._places_due(stamp_ns - 1)
-        if self.grid is None:
-            self.grid = OccupancyGrid.growing(self.resolution_m, self.occupancy)
+        grid = self._grid()
         for stale in [k for k in self.clear_from if k < stamp_ns]:
             del self.clear_from[stale]  # its scan was skipped
         clear_from = None
@@ -425,7 +428,7 @@ class Replay:
                 self.problems.add(INVALID, self.topics.scan_clearing, "beam index out of range")
                 clear_from = None
         try:
-            self.grid.update(scan, pose, clear_from_m=clear_from)
+            grid.update(scan, pose, clear_from_m=clear_from)
         except MappingError as err:
             self.problems.add(INVALID, self.topics.scan, f"{type(err).__name__}: {err}")
             return

@@ -356,6 +356,7 @@ def test_contacts_stay_occupied_through_clearing_scans_growth_and_copies() -> No
     r, c = g.geometry.world_to_cell(1.0, 0.0)
     assert g.occupied_mask()[r, c]
     copy = g.copy()
+    assert copy.revision == 0  # a copy starts at 0, contacts or not
     copy.update(beam, Pose2D(0.0, 0.0, 0.0))
     assert copy.occupied_mask()[r, c] and copy.contacts.tolist() == [[1.0, 0.0]]
     assert not g.contacts.flags.writeable
