@@ -3,6 +3,8 @@ being stuck, or no way ahead clear of the mapped obstacles."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from py_trees.common import Access, Status
 
@@ -16,10 +18,12 @@ from motion.stuck import StuckDetector, StuckParams
 class DrivePath(RobotBehaviour):
     """Drive along EXPLORE_PATH.
 
-    Blackboard: reads EXPLORE_PATH and MAP_OCCUPANCY (when present); writes
+    Blackboard: reads EXPLORE_PATH, MAP_OCCUPANCY (when present) and EXPLORE_SQUEEZE; writes
     EXPLORE_FAILURE ("bumped", "stuck", "blocked" or ""). Every command is checked against
     the mapped obstacles near the robot (motion.safety); when no carrot gives a clear arc the
-    drive fails as "blocked" before touching anything. RUNNING while driving; SUCCESS within
+    drive fails as "blocked" before touching anything. A path planned along the robot's own
+    trail with the margins waived (EXPLORE_SQUEEZE) is checked against `contact_m` instead of
+    `clearance_m`: the robot came in through that gap. RUNNING while driving; SUCCESS within
     the goal tolerance; FAILURE on a bump, when blocked, or when no progress is made for the
     stuck window (backend clock). Stops the base when it ends or is pre-empted.
     """
@@ -38,13 +42,21 @@ class DrivePath(RobotBehaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.EXPLORE_PATH, access=Access.READ)
         self.bb.register_key(key=keys.MAP_OCCUPANCY, access=Access.READ)
+        self.bb.register_key(key=keys.EXPLORE_SQUEEZE, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_FAILURE, access=Access.WRITE)
         self._path = np.zeros((0, 2))
         self._progress_m = 0.0
+        self._check = self.safety
 
     def initialise(self) -> None:
         self._path = np.asarray(self.bb.get(keys.EXPLORE_PATH), dtype=np.float64)
         self._progress_m = 0.0
+        squeeze = self.bb.exists(keys.EXPLORE_SQUEEZE) and bool(self.bb.get(keys.EXPLORE_SQUEEZE))
+        self._check = (
+            dataclasses.replace(self.safety, clearance_m=self.safety.contact_m)
+            if squeeze
+            else self.safety
+        )
         self.stuck.reset()
         self.bb.set(keys.EXPLORE_FAILURE, "")
 
@@ -60,7 +72,7 @@ class DrivePath(RobotBehaviour):
         if self.bb.exists(keys.MAP_OCCUPANCY):
             reach_m = self.params.lookahead_m + self.safety.clearance_m
             obstacles = obstacles_near(self.bb.get(keys.MAP_OCCUPANCY), pose.x_m, pose.y_m, reach_m)
-        out = follow_path(pose, self._path, self._progress_m, self.params, obstacles, self.safety)
+        out = follow_path(pose, self._path, self._progress_m, self.params, obstacles, self._check)
         self._progress_m = out.progress_m
         if out.arrived:
             robot.base.stop()

@@ -25,13 +25,26 @@ def _blacklist(bb: py_trees.blackboard.Client) -> Blacklist:
     return Blacklist()
 
 
+def _squeeze(bb: py_trees.blackboard.Client) -> bool:
+    return bool(bb.get(keys.EXPLORE_SQUEEZE)) if bb.exists(keys.EXPLORE_SQUEEZE) else False
+
+
+def _trail(bb: py_trees.blackboard.Client) -> np.ndarray | None:
+    """ROBOT_PATH as (N, 2) [m], or None before the first pose."""
+    if bb.exists(keys.ROBOT_PATH):
+        return np.asarray(bb.get(keys.ROBOT_PATH), dtype=np.float64).reshape(-1, 2)
+    return None
+
+
 class SelectFrontier(RobotBehaviour):
     """Pick the next frontier goal with the configured strategy.
 
-    Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE, EXPLORE_BLACKLIST, MAP_SEMANTIC (the places
-    observed, never chosen again), EXPLORE_GOAL (for hysteresis); writes EXPLORE_GOAL
-    (ScoredFrontier or None), EXPLORE_COSTMAP (the cost map of the choice, for PlanPath)
-    and EXPLORE_EXHAUSTED ("" while frontiers remain, else "no_frontiers" or
+    Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE, ROBOT_PATH (the trail: when no frontier is
+    reachable on the inflated map, the margins are waived along it), EXPLORE_BLACKLIST,
+    MAP_SEMANTIC (the places observed, never chosen again), EXPLORE_GOAL (for hysteresis);
+    writes EXPLORE_GOAL (ScoredFrontier or None), EXPLORE_COSTMAP (the cost map of the
+    choice, for PlanPath), EXPLORE_SQUEEZE (whether the goal is reachable only along the
+    trail) and EXPLORE_EXHAUSTED ("" while frontiers remain, else "no_frontiers" or
     "all_blacklisted"). SUCCESS with a goal, FAILURE when none is left.
     Instant (one tick). After a FAILURE it fails again at once, leaving the blackboard as it
     is, until `reselect_after_s` [s] have passed on the backend clock: the tree asks on every
@@ -49,9 +62,20 @@ class SelectFrontier(RobotBehaviour):
         self.params = params or ExplorationParams()
         self.reselect_after_s = reselect_after_s
         self.bb = self.attach_blackboard_client(name=name)
-        for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, keys.EXPLORE_BLACKLIST, keys.MAP_SEMANTIC):
+        for key in (
+            keys.MAP_OCCUPANCY,
+            keys.ROBOT_POSE,
+            keys.ROBOT_PATH,
+            keys.EXPLORE_BLACKLIST,
+            keys.MAP_SEMANTIC,
+        ):
             self.bb.register_key(key=key, access=Access.READ)
-        for key in (keys.EXPLORE_GOAL, keys.EXPLORE_COSTMAP, keys.EXPLORE_EXHAUSTED):
+        for key in (
+            keys.EXPLORE_GOAL,
+            keys.EXPLORE_COSTMAP,
+            keys.EXPLORE_SQUEEZE,
+            keys.EXPLORE_EXHAUSTED,
+        ):
             self.bb.register_key(key=key, access=Access.WRITE)
         self._failed_at_s: float | None = None
 
@@ -75,6 +99,7 @@ class SelectFrontier(RobotBehaviour):
                 self.params,
                 current_xy,
                 visited,
+                _trail(self.bb),
             )
         except NoFrontierError as err:
             reason = (
@@ -85,6 +110,7 @@ class SelectFrontier(RobotBehaviour):
             if str(err) == "no frontier left to explore":
                 reason = NO_FRONTIERS
             self.bb.set(keys.EXPLORE_GOAL, None)
+            self.bb.set(keys.EXPLORE_SQUEEZE, False)
             self.bb.set(keys.EXPLORE_EXHAUSTED, reason)
             self.feedback_message = str(err)
             self._failed_at_s = now
@@ -92,11 +118,13 @@ class SelectFrontier(RobotBehaviour):
         chosen = choice.chosen
         self.bb.set(keys.EXPLORE_GOAL, chosen)
         self.bb.set(keys.EXPLORE_COSTMAP, (grid, grid.revision, choice.costmap))
+        self.bb.set(keys.EXPLORE_SQUEEZE, choice.squeeze)
         self.bb.set(keys.EXPLORE_EXHAUSTED, "")
         gx, gy = chosen.frontier.goal_xy_m
         self.feedback_message = (
             f"goal ({gx:.2f}, {gy:.2f}) of {len(choice.candidates)}, "
             f"cost {chosen.path_cost_m:.1f} m, gain {chosen.gain_m2:.1f} m²"
+            + (", only along the trail" if choice.squeeze else "")
         )
         return Status.SUCCESS
 
@@ -105,10 +133,11 @@ class PlanPath(RobotBehaviour):
     """A* from the robot to a target on the current map.
 
     Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE and the target — EXPLORE_GOAL's goal, or
-    MISSION_START when `to_start`; writes EXPLORE_PATH ((N, 2) [m]). SUCCESS with a path,
-    FAILURE (NoPathError's message as feedback) when there is none. Instant. Plans on the
-    cost map the goal was chosen on (EXPLORE_COSTMAP) while the grid has not changed since
-    (the same tick), else on a new one.
+    MISSION_START when `to_start` — and EXPLORE_SQUEEZE with ROBOT_PATH; writes EXPLORE_PATH
+    ((N, 2) [m]). SUCCESS with a path, FAILURE (NoPathError's message as feedback) when
+    there is none. Instant. Plans on the cost map the goal was chosen on (EXPLORE_COSTMAP)
+    while the grid has not changed since (the same tick), else on a new one, with the margins
+    waived along the trail when the goal was chosen so (EXPLORE_SQUEEZE).
     """
 
     def __init__(
@@ -122,7 +151,14 @@ class PlanPath(RobotBehaviour):
         self.to_start = to_start
         self.bb = self.attach_blackboard_client(name=name)
         target = keys.MISSION_START if to_start else keys.EXPLORE_GOAL
-        for key in (keys.MAP_OCCUPANCY, keys.ROBOT_POSE, target, keys.EXPLORE_COSTMAP):
+        for key in (
+            keys.MAP_OCCUPANCY,
+            keys.ROBOT_POSE,
+            keys.ROBOT_PATH,
+            target,
+            keys.EXPLORE_COSTMAP,
+            keys.EXPLORE_SQUEEZE,
+        ):
             self.bb.register_key(key=key, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_PATH, access=Access.WRITE)
 
@@ -152,7 +188,8 @@ class PlanPath(RobotBehaviour):
                 and costmap.params == self.params.costmap
             ):
                 return costmap
-        return build_costmap_of(grid, self.params)
+        squeeze = not self.to_start and _squeeze(self.bb)
+        return build_costmap_of(grid, self.params, _trail(self.bb) if squeeze else None)
 
 
 class BlacklistGoal(RobotBehaviour):

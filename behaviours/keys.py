@@ -24,6 +24,7 @@ EXPLORE_PATH = "/explore/path"  # np.ndarray (N, 2) [m], map frame, to the goal
 EXPLORE_BLACKLIST = "/explore/blacklist"  # goals that failed, with their time
 EXPLORE_FAILURE = "/explore/failure"  # str, why the last drive failed ("" when none)
 EXPLORE_EXHAUSTED = "/explore/exhausted"  # "" while frontiers remain, else the reason
+EXPLORE_SQUEEZE = "/explore/squeeze"  # bool, the goal is reachable only along the robot's trail
 
 # The place being observed
 PLACE_VIEWS = "/place/views"  # list[perception.sensors.RgbdFrame], the 8 views

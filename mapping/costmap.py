@@ -2,7 +2,8 @@
 
 Cells closer to an obstacle than the robot radius plus a margin are lethal (cost +inf); the rest
 cost 1 per metre travelled, plus an optional extra cost near walls that decays exponentially
-with the clearance, so paths keep to the middle of corridors when asked to.
+with the clearance, so paths keep to the middle of corridors when asked to. Along the robot's
+own trail only the bare robot radius counts: where its body has been, it fits.
 """
 
 from __future__ import annotations
@@ -92,11 +93,18 @@ def build_costmap(
     unknown: np.ndarray,
     geometry: GridGeometry,
     params: CostmapParams | None = None,
+    trail: np.ndarray | None = None,
 ) -> CostMap:
     """Inflate the obstacles of an occupancy grid.
 
     occupied, unknown: (H, W) bool masks on `geometry` (row 0 at the smallest y).
-    Returns the CostMap; unknown cells are lethal when params.unknown_is_lethal.
+    trail: optional (H, W) bool, the cells the robot's centre has been in (`trail_mask`).
+    Returns the CostMap; unknown cells are lethal when params.unknown_is_lethal. A trail cell
+    is lethal only when an occupied cell lies within the bare robot_radius_m: the inflation
+    margin, unknown space and its margin are waived where the robot has already been (a gap
+    it entered, seen better from inside, can look narrower than radius + margin and would
+    shut it in). Such cells cost the most an
+    open cell can (1 + wall_cost_scale), so plans use them only where nothing else leads.
     """
     p = params or CostmapParams()
     occupied = _mask(occupied, "occupied", geometry)
@@ -109,6 +117,11 @@ def build_costmap(
         lethal |= unknown
         if p.unknown_margin_m > 0.0 and unknown.any():
             lethal |= _near(unknown, p.unknown_margin_m, res)
+    squeezed = np.zeros(geometry.shape, dtype=bool)
+    if trail is not None:
+        trail = _mask(trail, "trail", geometry)
+        squeezed = lethal & trail & (clearance > p.robot_radius_m + 1e-9)
+        lethal &= ~squeezed
     cost = np.ones(geometry.shape, dtype=np.float64)
     open_cells = ~lethal & np.isfinite(clearance_cells)
     if p.wall_cost_scale > 0.0 and open_cells.any():
@@ -120,8 +133,31 @@ def build_costmap(
         beyond = np.maximum(table_clearance - p.inflation_radius_m, 0.0)
         table = 1.0 + p.wall_cost_scale * np.exp(-beyond / p.wall_cost_decay_m)
         cost[open_cells] = table[squares]
+    cost[squeezed] = 1.0 + p.wall_cost_scale
     cost[lethal] = np.inf
     return CostMap(geometry=geometry, cost=cost, clearance_m=clearance, params=p)
+
+
+def trail_mask(path_xy_m: np.ndarray, geometry: GridGeometry) -> np.ndarray:
+    """(H, W) bool: the cells that the polyline `path_xy_m` ((N, 2) [m], map frame: the
+    positions the robot drove through) passes, sampled every half cell along each segment;
+    points off the grid are left out."""
+    points = np.asarray(path_xy_m, dtype=np.float64).reshape(-1, 2)
+    mask = np.zeros(geometry.shape, dtype=bool)
+    if points.shape[0] == 0:
+        return mask
+    if points.shape[0] > 1:
+        step = 0.5 * geometry.resolution_m
+        seg = np.diff(points, axis=0)
+        n = np.maximum(np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / step).astype(np.int64), 1)
+        index = np.repeat(np.arange(seg.shape[0]), n)
+        # fraction along its segment of every sample: 0, 1/n, …, (n−1)/n
+        frac = (np.arange(index.size) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+        points = np.concatenate([points[index] + frac[:, None] * seg[index], points[-1:]])
+    cells = geometry.world_to_cell(points[:, 0], points[:, 1])
+    cells = cells[geometry.contains(cells[:, 0], cells[:, 1])]
+    mask[cells[:, 0], cells[:, 1]] = True
+    return mask
 
 
 def _near(mask: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:

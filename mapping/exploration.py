@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mapping.astar import PlannedPath, cost_to_go, plan_path
-from mapping.costmap import CostMap, CostmapParams, build_costmap
+from mapping.costmap import CostMap, CostmapParams, build_costmap, trail_mask
 from mapping.errors import NoFrontierError
 from mapping.frontiers import (
     Blacklist,
@@ -45,16 +45,25 @@ class ExplorationParams:
 
 @dataclass(frozen=True, eq=False)
 class GoalChoice:
-    """The chosen frontier, every candidate (best first) and the cost map it was chosen on."""
+    """The chosen frontier, every candidate (best first) and the cost map it was chosen on.
+    `squeeze`: no frontier was reachable on the inflated cost map, this one is along the
+    robot's trail with the margins waived there (see `choose_goal`)."""
 
     chosen: ScoredFrontier
     candidates: list[ScoredFrontier]
     costmap: CostMap
+    squeeze: bool = False
 
 
-def build_costmap_of(grid: OccupancyGrid, params: ExplorationParams) -> CostMap:
-    """The inflated cost map of the grid's current belief."""
-    return build_costmap(grid.occupied_mask(), grid.unknown_mask(), grid.geometry, params.costmap)
+def build_costmap_of(
+    grid: OccupancyGrid, params: ExplorationParams, trail_xy_m: np.ndarray | None = None
+) -> CostMap:
+    """The inflated cost map of the grid's current belief, with the margins waived along
+    `trail_xy_m` ((N, 2) [m], the positions the robot drove through) when given."""
+    trail = None if trail_xy_m is None else trail_mask(trail_xy_m, grid.geometry)
+    return build_costmap(
+        grid.occupied_mask(), grid.unknown_mask(), grid.geometry, params.costmap, trail
+    )
 
 
 def choose_goal(
@@ -65,28 +74,23 @@ def choose_goal(
     params: ExplorationParams,
     current_goal_xy_m: tuple[float, float] | None = None,
     visited_xy_m: tuple[tuple[float, float], ...] = (),
+    trail_xy_m: np.ndarray | None = None,
 ) -> GoalChoice:
     """The next frontier to explore, away from the places already observed (`visited_xy_m`).
+
+    When no frontier is reachable on the inflated cost map and the robot's trail
+    (`trail_xy_m`, (N, 2) [m]) is given, the frontiers are scored again on the cost map with
+    the margins waived along the trail: a gap the robot came in through can look narrower
+    from inside, and would shut it in. Such a choice has `squeeze` set.
     Raises NoFrontierError when none is reachable or all reachable ones are blacklisted or
     visited (the message says which)."""
     costmap = build_costmap_of(grid, params)
-    robot_xy = (robot.x_m, robot.y_m)
-    wave = cost_to_go(costmap, robot_xy)
-    free = grid.free_mask()
-    unknown = open_unknown(
-        grid.unknown_mask(), grid.geometry.resolution_m, params.frontiers.min_unknown_area_m2
-    )
-    frontiers = find_frontiers(free, unknown, costmap, np.isfinite(wave), params.frontiers)
-    scored = score_frontiers(
-        frontiers,
-        params.strategy,
-        robot_xy,
-        wave,
-        unknown,
-        grid.occupied_mask(),
-        grid.geometry,
-        params.frontiers,
-    )
+    scored = _score_from(grid, robot, costmap, params)
+    squeeze = False
+    if not scored and trail_xy_m is not None:
+        costmap = build_costmap_of(grid, params, trail_xy_m)
+        scored = _score_from(grid, robot, costmap, params)
+        squeeze = True
     if not scored:
         raise NoFrontierError("no reachable frontier left to explore")
     fresh = [
@@ -103,7 +107,31 @@ def choose_goal(
             f"no frontier left to explore ({len(scored)} scored, all at places already observed)"
         )
     chosen = select_goal(fresh, blacklist, now_s, current_goal_xy_m, params.hysteresis)
-    return GoalChoice(chosen, fresh, costmap)
+    return GoalChoice(chosen, fresh, costmap, squeeze)
+
+
+def _score_from(
+    grid: OccupancyGrid, robot: Pose2D, costmap: CostMap, params: ExplorationParams
+) -> list[ScoredFrontier]:
+    """The frontiers reachable from the robot on `costmap`, scored, best first."""
+    robot_xy = (robot.x_m, robot.y_m)
+    wave = cost_to_go(costmap, robot_xy)
+    unknown = open_unknown(
+        grid.unknown_mask(), grid.geometry.resolution_m, params.frontiers.min_unknown_area_m2
+    )
+    frontiers = find_frontiers(
+        grid.free_mask(), unknown, costmap, np.isfinite(wave), params.frontiers
+    )
+    return score_frontiers(
+        frontiers,
+        params.strategy,
+        robot_xy,
+        wave,
+        unknown,
+        grid.occupied_mask(),
+        grid.geometry,
+        params.frontiers,
+    )
 
 
 def plan_to(costmap: CostMap, robot: Pose2D, goal_xy_m: tuple[float, float]) -> PlannedPath:

@@ -70,7 +70,7 @@ def run_sim_mission(
     tree = py_trees.trees.BehaviourTree(root)
     bb = py_trees.blackboard.Client(name="mission")
     watched = (keys.MAP_OCCUPANCY, keys.MAP_SEMANTIC, keys.PLACE_COUNT, keys.EXPLORE_BLACKLIST)
-    for key in (*watched, keys.EXPLORE_FAILURE):
+    for key in (*watched, keys.EXPLORE_FAILURE, keys.EXPLORE_GOAL, keys.EXPLORE_SQUEEZE):
         bb.register_key(key=key, access=py_trees.common.Access.READ)
     log.info(
         "mission on %s (seed %d), strategy %s",
@@ -116,6 +116,7 @@ def run_sim_mission(
         )
         progress_state = {"next_coverage": backend.now_s(), "places": outputs.place_count}
         blacklisted: list[Any] = []
+        squeezed: list[Any] = [None]  # the last goal chosen only along the trail
 
         def on_tick(t: py_trees.trees.BehaviourTree) -> None:
             now = backend.now_s()
@@ -144,6 +145,16 @@ def run_sim_mission(
                         why or "no path",
                     )
                 blacklisted[:] = entries
+            if bb.exists(keys.EXPLORE_SQUEEZE) and bb.get(keys.EXPLORE_SQUEEZE):
+                goal = bb.get(keys.EXPLORE_GOAL)
+                if goal is not None and goal is not squeezed[0]:
+                    squeezed[0] = goal
+                    log.info(
+                        "t = %.1f s: no frontier reachable with the margins; goal (%.2f, %.2f) "
+                        "along the robot's own trail",
+                        now,
+                        *goal.frontier.goal_xy_m,
+                    )
             if outputs.place_count != progress_state["places"]:
                 progress_state["places"] = outputs.place_count
                 log.info(

@@ -93,3 +93,38 @@ def test_a_mapped_obstacle_across_the_path_blocks_before_the_bumper_does() -> No
     assert not robot.bumped and robot.command == (0.0, 0.0)
     assert 0.6 < robot.pose.x_m < 1.0 - 0.18
     assert "no clear way ahead" in leaf.feedback_message
+
+
+def _map_with_post_at(x_m: float, y_m: float) -> None:
+    """A mapped obstacle cell centred on (x_m, y_m) (cells of 0.05 m from (−2, −2))."""
+    from mapping.geometry import GridGeometry
+    from mapping.occupancy import OccupancyGrid
+
+    geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
+    log_odds = np.zeros((80, 120), np.float32)
+    log_odds[int((y_m + 2.0) / 0.05), int((x_m + 2.0) / 0.05)] = 3.0
+    bb = py_trees.blackboard.Client(name="map")
+    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(geo, log_odds))
+
+
+def _squeeze(on: bool) -> None:
+    bb = py_trees.blackboard.Client(name="squeeze")
+    bb.register_key(key=keys.EXPLORE_SQUEEZE, access=py_trees.common.Access.WRITE)
+    bb.set(keys.EXPLORE_SQUEEZE, on)
+
+
+def test_along_its_own_trail_the_robot_passes_nearer_than_the_clearance() -> None:
+    # A post 0.225 m beside the path: nearer than clearance_m (0.25), farther than contact_m
+    # (0.19).
+    for squeeze, expected in ((False, Status.FAILURE), (True, Status.SUCCESS)):
+        robot = FakeRobot()
+        _map_with_post_at(1.025, 0.225)
+        _squeeze(squeeze)
+        leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]])
+        statuses = _run(leaf, robot, 400)
+        assert statuses[-1] == expected, squeeze
+        if squeeze:
+            assert robot.pose.x_m > 1.8 and not robot.bumped
+        else:
+            assert leaf.bb.get(keys.EXPLORE_FAILURE) == "blocked" and robot.pose.x_m < 1.025

@@ -119,9 +119,9 @@ def test_planning_reuses_the_choices_cost_map_until_the_grid_changes(
 
     built: list[int] = []
 
-    def counting(grid: OccupancyGrid, params: object) -> object:
+    def counting(grid: OccupancyGrid, params: object, trail: object = None) -> object:
         built.append(grid.revision)
-        return build_costmap_of(grid, params)  # type: ignore[arg-type]
+        return build_costmap_of(grid, params, trail)  # type: ignore[arg-type]
 
     monkeypatch.setattr(explore, "build_costmap_of", counting)
     robot = FakeRobot(Pose2D(1.0, 1.5, 0.0))
@@ -148,3 +148,43 @@ def test_planning_reuses_the_choices_cost_map_until_the_grid_changes(
     bb.set(keys.MAP_OCCUPANCY, other)
     plan.tick_once()
     assert plan.status == Status.SUCCESS and built == [before + 1, other.revision]
+
+
+def _room_with_narrow_exit() -> OccupancyGrid:
+    """A walled 3 m × 3 m room with a gap in its east wall (x = 3 m) at y 1.35–1.70 m that
+    the robot (radius 0.18 m) fits through but the margin (0.23 m) shuts, then a walled
+    passage to x = 4.8 m and unseen space."""
+    log_odds = np.zeros((60, 130), np.float32)
+    log_odds[1:59, 1:60] = -2.0
+    log_odds[[0, 59], :61] = 3.0
+    log_odds[:, [0, 60]] = 3.0
+    log_odds[27:34, 60] = -2.0
+    log_odds[22:39, 61:96] = -2.0
+    log_odds[[21, 39], 61:96] = 3.0
+    return OccupancyGrid(GridGeometry(0.05, 0.0, 0.0, 130, 60), log_odds)
+
+
+def test_shut_in_by_the_margin_the_goal_and_its_plan_follow_the_trail() -> None:
+    robot = FakeRobot(Pose2D(1.5, 1.525, 0.0))
+    grid = _room_with_narrow_exit()
+    bb = _board(grid, robot.pose)
+    for key in (keys.ROBOT_PATH, keys.EXPLORE_SQUEEZE):
+        bb.register_key(key=key, access=Access.WRITE)
+    select, plan = SelectFrontier(), PlanPath()
+    for leaf in (select, plan):
+        leaf.setup(robot=robot.ports())
+    select.tick_once()
+    assert select.status == Status.FAILURE  # no trail yet: shut in
+    assert not bb.get(keys.EXPLORE_SQUEEZE)
+    bb.set(keys.ROBOT_PATH, [(4.0, 1.525), (1.5, 1.525)])  # it came in through the gap
+    robot.advance(6.0)
+    select.tick_once()
+    assert select.status == Status.SUCCESS and bb.get(keys.EXPLORE_SQUEEZE)
+    assert select.feedback_message.endswith("only along the trail")
+    grid.update(LaserScan(-0.1, 0.1, 0.1, 0.05, 9.0, np.full(3, 1.0, np.float32)), robot.pose)
+    plan.tick_once()  # the grid has changed: a new cost map, with the trail
+    assert plan.status == Status.SUCCESS
+    assert plan.bb.get(keys.EXPLORE_PATH)[:, 0].max() > 3.75
+    bb.set(keys.EXPLORE_SQUEEZE, False)
+    plan.tick_once()
+    assert plan.status == Status.FAILURE  # without it the gap is shut

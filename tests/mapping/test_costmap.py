@@ -1,4 +1,4 @@
-"""Inflated cost map: lethal zone radius, wall cost decay, input checks."""
+"""Inflated cost map: lethal zone radius, wall cost decay, the robot's trail, input checks."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from mapping.costmap import CostmapParams, build_costmap
+from mapping.costmap import CostmapParams, build_costmap, trail_mask
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 
@@ -60,6 +60,53 @@ def test_bad_inputs_name_the_value() -> None:
         CostmapParams(robot_radius_m=-1)
     with pytest.raises(MappingError, match="nan"):
         CostmapParams(wall_cost_decay_m=math.nan)
+
+
+def test_the_trail_is_the_cells_its_polyline_passes() -> None:
+    geo = GridGeometry(0.05, 0.0, 0.0, 20, 20)
+    # east along row 2 from col 2 to col 12, then north along col 12 to row 7
+    mask = trail_mask(np.array([[0.12, 0.12], [0.62, 0.12], [0.62, 0.37]]), geo)
+    expected = np.zeros(geo.shape, dtype=bool)
+    expected[2, 2:13] = True
+    expected[2:8, 12] = True
+    assert np.array_equal(mask, expected)
+    # a point off the grid is left out; the segment's cells on the grid stay
+    off = trail_mask(np.array([[0.12, 0.12], [-0.5, 0.12]]), geo)
+    assert np.array_equal(np.nonzero(off[2])[0], [0, 1, 2]) and off.sum() == 3
+    assert not trail_mask(np.zeros((0, 2)), geo).any()
+    assert np.array_equal(np.argwhere(trail_mask(np.array([[0.33, 0.52]]), geo)), [[10, 6]])
+
+
+def _wall_with_gap() -> tuple[np.ndarray, GridGeometry]:
+    """A wall along row 30 of a 61 × 61 grid (0.05 m) with a 9-cell gap at cols 26–34: the
+    gap's middle cell is 0.25 m from the wall ends, more than the robot radius 0.18 m, less
+    than radius + margin 0.28 m."""
+    geo = GridGeometry(0.05, 0.0, 0.0, 61, 61)
+    occ = np.zeros(geo.shape, dtype=bool)
+    occ[30, :26] = True
+    occ[30, 35:] = True
+    return occ, geo
+
+
+def test_along_the_trail_only_the_bare_radius_is_lethal() -> None:
+    occ, geo = _wall_with_gap()
+    unk = np.zeros(geo.shape, dtype=bool)
+    unk[45:, :] = True  # unseen space north of the wall
+    p = CostmapParams(robot_radius_m=0.18, inflation_margin_m=0.10, wall_cost_scale=2.0)
+    plain = build_costmap(occ, unk, geo, p)
+    assert not plain.traversable[30, 26:35].any()  # the gap is shut by the margin
+    through = np.array([[1.525, 0.5], [1.525, 2.5]])  # north along col 30, through the gap
+    aside = np.array([[1.375, 0.5], [1.375, 2.5]])  # along col 27, 0.10 m from the wall end
+    cm = build_costmap(occ, unk, geo, p, trail_mask(through, geo) | trail_mask(aside, geo))
+    assert cm.cost[30, 30] == 3.0  # waived, at the highest cost an open cell has
+    assert np.isinf(cm.cost[30, 27])  # on the trail but within the bare radius
+    assert np.isinf(cm.cost[30, 29])  # beside the trail: the margin holds
+    assert cm.cost[47, 30] == 3.0  # unknown, but the robot has been there
+    assert np.isinf(cm.cost[47, 31])
+    open_cells = np.isfinite(plain.cost)
+    assert np.array_equal(cm.cost[open_cells], plain.cost[open_cells])  # the rest unchanged
+    with pytest.raises(MappingError, match=r"trail mask has shape \(3, 3\)"):
+        build_costmap(occ, unk, geo, p, np.zeros((3, 3), bool))
 
 
 def test_cells_near_unseen_space_are_lethal_with_a_margin() -> None:

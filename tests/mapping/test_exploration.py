@@ -78,3 +78,49 @@ def test_no_path_into_a_wall_names_the_goal() -> None:
 
     with pytest.raises(NoPathError, match=r"\(6\.00, 2\.00\)"):
         plan_to(build_costmap_of(grid, choice_map), Pose2D(1.0, 2.0, 0.0), (6.0, 2.0))
+
+
+def _room_with_narrow_exit() -> OccupancyGrid:
+    """A walled 3 m × 3 m room, free and seen, whose east wall (x = 3.0 m) has a 0.35 m gap at
+    y 1.35–1.70 m: its middle is 0.20 m from the wall ends, more than the robot radius
+    (0.18 m), less than radius + margin (0.23 m). Beyond it a walled passage 1.75 m long, seen,
+    then unseen space (more than the goal radius from the room)."""
+    geo = GridGeometry(0.05, 0.0, 0.0, 130, 60)
+    log_odds = np.zeros(geo.shape, np.float32)
+    log_odds[1:59, 1:60] = -2.0
+    log_odds[[0, 59], :61] = 3.0
+    log_odds[:, [0, 60]] = 3.0
+    log_odds[27:34, 60] = -2.0
+    log_odds[22:39, 61:96] = -2.0
+    log_odds[[21, 39], 61:96] = 3.0
+    return OccupancyGrid(geo, log_odds)
+
+
+def test_shut_in_by_the_margin_the_robot_leaves_along_its_trail() -> None:
+    grid = _room_with_narrow_exit()
+    robot = Pose2D(1.5, 1.525, 0.0)
+    params = ExplorationParams()
+    with pytest.raises(NoFrontierError, match="no reachable frontier"):
+        choose_goal(grid, robot, Blacklist(), 0.0, params)
+    elsewhere = np.array([[0.5, 0.5], [1.5, 1.525]])  # a trail that never left the room
+    with pytest.raises(NoFrontierError, match="no reachable frontier"):
+        choose_goal(grid, robot, Blacklist(), 0.0, params, trail_xy_m=elsewhere)
+    came_in = np.array([[4.0, 1.525], [1.5, 1.525]])  # in through the gap
+    choice = choose_goal(grid, robot, Blacklist(), 0.0, params, trail_xy_m=came_in)
+    assert choice.squeeze
+    gx, gy = choice.chosen.frontier.goal_xy_m
+    assert gx > 3.75
+    path = plan_to(choice.costmap, robot, (gx, gy))
+    crossing = path.points_m[np.argmin(np.abs(path.points_m[:, 0] - 3.025))]
+    assert abs(crossing[1] - 1.525) <= 0.05  # through the gap, on the trail
+
+
+def test_with_a_frontier_in_reach_the_trail_changes_nothing() -> None:
+    grid = _room_grid(open_east=True)
+    robot = Pose2D(1.0, 2.0, 0.0)
+    trail = np.array([[5.0, 2.0], [1.0, 2.0]])
+    plain = choose_goal(grid, robot, Blacklist(), 0.0, ExplorationParams())
+    along = choose_goal(grid, robot, Blacklist(), 0.0, ExplorationParams(), trail_xy_m=trail)
+    assert not plain.squeeze and not along.squeeze
+    assert along.chosen.frontier.goal_xy_m == plain.chosen.frontier.goal_xy_m
+    assert np.array_equal(along.costmap.cost, plain.costmap.cost)
