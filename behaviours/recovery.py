@@ -9,6 +9,7 @@ import numpy as np
 from py_trees.common import Access, Status
 
 from behaviours import keys
+from behaviours.errors import WedgedError
 from behaviours.robot_behaviour import RobotBehaviour
 from motion.commands import VelocityCommand
 from motion.safety import SafetyParams, arc_is_clear, obstacles_near
@@ -16,23 +17,52 @@ from motion.safety import SafetyParams, arc_is_clear, obstacles_near
 
 class NeedsRecovery(RobotBehaviour):
     """Condition "Bumped or stuck?": SUCCESS when the bumper is pressed or the last drive
-    failed as "bumped"/"stuck", else FAILURE. Reads EXPLORE_FAILURE; writes ROBOT_BUMPED."""
+    failed as "bumped"/"stuck", else FAILURE. Reads EXPLORE_FAILURE; writes ROBOT_BUMPED.
 
-    def __init__(self, name: str = "Bumped or stuck?") -> None:
+    Each SUCCESS begins a recovery. When `max_in_place` recoveries in a row have begun
+    within `in_place_m` [m] of the previous one's start and another is needed there, it
+    raises WedgedError naming the place: the mission ends with an error (everything seen
+    is kept) instead of spinning there until the time limit.
+    """
+
+    def __init__(
+        self, name: str = "Bumped or stuck?", max_in_place: int = 5, in_place_m: float = 0.1
+    ) -> None:
         super().__init__(name)
+        self.max_in_place = max_in_place
+        self.in_place_m = in_place_m
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.EXPLORE_FAILURE, access=Access.READ)
         self.bb.register_key(key=keys.ROBOT_BUMPED, access=Access.WRITE)
+        self._last_start: tuple[float, float] | None = None
+        self._in_place = 0
 
     def update(self) -> Status:
         bumped = self.robot.base.is_bumped()
         self.bb.set(keys.ROBOT_BUMPED, bumped)
         failure = self.bb.get(keys.EXPLORE_FAILURE) if self.bb.exists(keys.EXPLORE_FAILURE) else ""
         if bumped or failure in ("bumped", "stuck"):
+            self._count_in_place()
             self.feedback_message = "bumped" if bumped else failure
             return Status.SUCCESS
         self.feedback_message = "clear"
         return Status.FAILURE
+
+    def _count_in_place(self) -> None:
+        pose = self.robot.pose.pose_map()
+        last = self._last_start
+        if last is not None and math.hypot(pose.x_m - last[0], pose.y_m - last[1]) <= (
+            self.in_place_m
+        ):
+            self._in_place += 1
+        else:
+            self._in_place = 1
+        self._last_start = (pose.x_m, pose.y_m)
+        if self._in_place > self.max_in_place:
+            raise WedgedError(
+                f"wedged at ({pose.x_m:.2f}, {pose.y_m:.2f}): {self.max_in_place} recoveries "
+                "there in a row did not free the robot"
+            )
 
 
 CONTACT_HALF_ARC_RAD = math.pi / 3
@@ -114,8 +144,10 @@ class TimedMotion(RobotBehaviour):
 class BackUp(TimedMotion):
     """Reverse `distance_m` at `speed_mps`, unless the mapped obstacles or unseen cells behind
     leave no room (motion.safety): then SUCCESS without moving, since there is no camera at
-    the back and the spin that follows frees a disc robot anyway. Reads MAP_OCCUPANCY when
-    present."""
+    the back and the spin that follows frees a disc robot anyway. Unseen cells the robot's
+    body has covered (within `contact_m` of ROBOT_PATH) leave room: the camera never sees the
+    floor the robot drove over, and backing up mostly retraces it. Reads MAP_OCCUPANCY and
+    ROBOT_PATH when present."""
 
     def __init__(
         self, distance_m: float, speed_mps: float, safety: SafetyParams | None = None
@@ -125,6 +157,7 @@ class BackUp(TimedMotion):
         self.safety = safety or SafetyParams()
         self.bb = self.attach_blackboard_client(name="Back up")
         self.bb.register_key(key=keys.MAP_OCCUPANCY, access=Access.READ)
+        self.bb.register_key(key=keys.ROBOT_PATH, access=Access.READ)
         self._room = True
 
     def initialise(self) -> None:
@@ -134,7 +167,16 @@ class BackUp(TimedMotion):
             pose = self.robot.pose.pose_map()
             reach = self.distance_m + self.safety.clearance_m
             grid = self.bb.get(keys.MAP_OCCUPANCY)
-            near = obstacles_near(grid, pose.x_m, pose.y_m, reach, unknown=True)
+            trail = self.bb.get(keys.ROBOT_PATH) if self.bb.exists(keys.ROBOT_PATH) else None
+            near = obstacles_near(
+                grid,
+                pose.x_m,
+                pose.y_m,
+                reach,
+                unknown=True,
+                swept_xy_m=None if not trail else np.asarray(trail, dtype=np.float64),
+                swept_radius_m=self.safety.contact_m,
+            )
             command = VelocityCommand(self.linear_mps, 0.0)
             self._room = arc_is_clear(pose, command, self.distance_m, near, self.safety)
 

@@ -58,6 +58,8 @@ _CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "recovery.back_up_m": (_non_negative, "must be ≥ 0"),
     "recovery.spin_rad": (_non_negative, "must be ≥ 0"),
     "recovery.wait_s": (_non_negative, "must be ≥ 0"),
+    "recovery.max_in_place": (_positive, "must be > 0"),
+    "recovery.in_place_m": (_non_negative, "must be ≥ 0"),
     "tree.resolution_m": (_positive, "must be > 0"),
     "tree.floor_near_m": (_positive, "must be > 0"),
     "tree.laser_band_m": (lambda v: 0 <= v[0] < v[1], "must be [low, high] with 0 ≤ low < high"),

@@ -44,10 +44,20 @@ class SafetyParams:
 
 
 def obstacles_near(
-    grid: OccupancyGrid, x_m: float, y_m: float, radius_m: float, unknown: bool = False
+    grid: OccupancyGrid,
+    x_m: float,
+    y_m: float,
+    radius_m: float,
+    unknown: bool = False,
+    swept_xy_m: np.ndarray | None = None,
+    swept_radius_m: float = 0.0,
 ) -> np.ndarray:
     """(K, 2) float64 centres [m, map frame] of the grid's occupied cells — and its unknown
-    ones with `unknown` — within a square of half-side `radius_m` around (x, y)."""
+    ones with `unknown` — within a square of half-side `radius_m` around (x, y).
+
+    swept_xy_m: (N, 2) [m], the positions the robot's centre has passed (in order): unknown
+    cells whose centre lies within `swept_radius_m` of that polyline are left out, since the
+    robot's body has been there (the camera never sees the floor it drives over)."""
     g = grid.geometry
     r0, c0 = (int(v) for v in g.world_to_cell(x_m - radius_m, y_m - radius_m))
     r1, c1 = (int(v) for v in g.world_to_cell(x_m + radius_m, y_m + radius_m))
@@ -57,11 +67,32 @@ def obstacles_near(
         return np.zeros((0, 2))
     # Thresholds on the window only: this runs every tick, the grid may be large.
     window = grid.log_odds[r0:r1, c0:c1]
-    blocking = window >= np.float32(grid.params.occupied_log_odds)
-    if unknown:
-        blocking |= window > np.float32(grid.params.free_log_odds)
-    rows, cols = np.nonzero(blocking)
-    return np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
+    occupied = window >= np.float32(grid.params.occupied_log_odds)
+    rows, cols = np.nonzero(occupied)
+    points = np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
+    if not unknown:
+        return points
+    rows, cols = np.nonzero(~occupied & (window > np.float32(grid.params.free_log_odds)))
+    unseen = np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
+    if swept_xy_m is not None and unseen.shape[0]:
+        swept = np.asarray(swept_xy_m, dtype=np.float64).reshape(-1, 2)
+        a, b = (swept[:-1], swept[1:]) if swept.shape[0] > 1 else (swept, swept)
+        reach = radius_m + swept_radius_m
+        near = np.all(np.abs(a - (x_m, y_m)) <= reach, axis=1)
+        near |= np.all(np.abs(b - (x_m, y_m)) <= reach, axis=1)
+        if near.any():
+            unseen = unseen[_distance_to_segments(unseen, a[near], b[near]) > swept_radius_m]
+    return np.concatenate([points, unseen])
+
+
+def _distance_to_segments(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(K,) least distance [m] from each of `points` (K, 2) to the segments a[i]–b[i] (S, 2)."""
+    ab = b - a
+    length2 = np.maximum((ab * ab).sum(axis=1), 1e-18)
+    ap = points[:, None, :] - a[None, :, :]
+    t = np.clip((ap * ab[None]).sum(axis=2) / length2[None], 0.0, 1.0)
+    closest = a[None] + t[:, :, None] * ab[None]
+    return np.sqrt(((points[:, None, :] - closest) ** 2).sum(axis=2)).min(axis=1)
 
 
 def arc_poses(pose: Pose2D, command: VelocityCommand, length_m: float, step_m: float) -> np.ndarray:

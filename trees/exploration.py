@@ -45,11 +45,15 @@ from motion.stuck import StuckParams
 
 @dataclass(frozen=True)
 class RecoveryParams:
-    """Back up `back_up_m` [m], spin `spin_rad` [rad], wait `wait_s` [s]."""
+    """Back up `back_up_m` [m], spin `spin_rad` [rad], wait `wait_s` [s]. After
+    `max_in_place` recoveries in a row that each begin within `in_place_m` [m] of the last
+    one's start, the robot is wedged and the mission ends with an error."""
 
     back_up_m: float = 0.2
     spin_rad: float = 1.2
     wait_s: float = 1.0
+    max_in_place: int = 5
+    in_place_m: float = 0.1
 
 
 MISSION_OCCUPANCY = OccupancyParams(log_odds_hit=2.0, log_odds_free=-0.12)
@@ -116,7 +120,7 @@ def create_recovery(params: TreeParams) -> py_trees.behaviour.Behaviour:
         "Recover",
         memory=True,
         children=[
-            NeedsRecovery(),
+            NeedsRecovery(max_in_place=r.max_in_place, in_place_m=r.in_place_m),
             MarkContact(safety=params.safety),
             back_up(r.back_up_m, safety=params.safety),
             spin(r.spin_rad),

@@ -132,3 +132,47 @@ def test_a_bump_marks_an_arc_ahead_of_the_robot_and_being_stuck_marks_nothing() 
     assert grid.occupied_mask()[cells[:, 0], cells[:, 1]].all()
     behind = grid.geometry.world_to_cell(0.5, -0.215)
     assert grid.free_mask()[behind[0], behind[1]]
+
+
+def test_back_up_retraces_the_unseen_floor_it_drove_over() -> None:
+    import numpy as np
+
+    from mapping.geometry import GridGeometry, Pose2D
+    from mapping.occupancy import OccupancyGrid
+
+    log_odds = np.full((80, 80), -2.0, np.float32)  # seen free ...
+    log_odds[:, :40] = 0.0  # ... but unseen behind a robot at the origin facing +x
+    bb = py_trees.blackboard.Client(name="map")
+    for key in (keys.MAP_OCCUPANCY, keys.ROBOT_PATH):
+        bb.register_key(key=key, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(GridGeometry(0.05, -2.0, -2.0, 80, 80), log_odds))
+    bb.set(keys.ROBOT_PATH, [(-1.0, 0.5), (-1.0, 0.0)])  # a trail that never came near
+    robot = FakeRobot(Pose2D(0.0, 0.0, 0.0))
+    leaf = back_up(0.2, 0.1)
+    leaf.setup(robot=robot.ports())
+    assert _tick_until_done(leaf, robot) == 1 and robot.pose.x_m == 0.0  # no room
+    bb.set(keys.ROBOT_PATH, [(-0.5, 0.0), (-0.25, 0.0), (0.0, 0.0)])  # it came from behind
+    leaf = back_up(0.2, 0.1)
+    leaf.setup(robot=robot.ports())
+    _tick_until_done(leaf, robot)
+    assert robot.pose.x_m == pytest.approx(-0.2, abs=0.011)
+
+
+def test_recovery_after_recovery_in_one_place_ends_the_mission_as_wedged() -> None:
+    from behaviours.errors import WedgedError
+    from mapping.geometry import Pose2D
+
+    robot = FakeRobot(Pose2D(2.0, 1.0, 0.0))
+    robot.bumped = True
+    guard = NeedsRecovery(max_in_place=3, in_place_m=0.1)
+    guard.setup(robot=robot.ports())
+    for _ in range(3):
+        guard.tick_once()
+        assert guard.status == Status.SUCCESS
+        robot.pose = Pose2D(robot.pose.x_m + 0.05, 1.0, 0.0)  # backed up a little, bumped again
+    robot.pose = Pose2D(3.0, 1.0, 0.0)  # free and bumped elsewhere: the count starts again
+    for _ in range(3):
+        guard.tick_once()
+        assert guard.status == Status.SUCCESS
+    with pytest.raises(WedgedError, match=r"wedged at \(3\.00, 1\.00\): 3 recoveries"):
+        guard.tick_once()

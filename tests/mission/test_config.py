@@ -176,6 +176,8 @@ def test_the_config_is_written_atomically(tmp_path: Path) -> None:
         ("stuck: {window_s: -2}\n", "stuck.window_s", "-2"),
         ("occupancy: {occupied_thresh: 0.3}\n", "occupancy.occupied_thresh", "0.3"),
         ("rotation: {gain_per_s: 0}\n", "rotation.gain_per_s", "0"),
+        ("recovery: {max_in_place: 0}\n", "recovery.max_in_place", "0"),
+        ("recovery: {max_in_place: 2.5}\n", "recovery.max_in_place", "2.5"),
     ],
 )
 def test_a_bad_entry_is_one_line_naming_file_key_and_value(

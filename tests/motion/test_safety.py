@@ -64,6 +64,31 @@ def test_obstacles_near_lists_occupied_cell_centres_in_the_window() -> None:
     assert obstacles_near(grid, 30.0, 30.0, 0.5).shape == (0, 2)  # window outside the grid
 
 
+def test_unknown_cells_the_robot_has_driven_over_are_left_out() -> None:
+    geo = GridGeometry(0.05, 0.0, 0.0, 20, 20)
+    log_odds = np.full((20, 20), -2.0, np.float32)
+    log_odds[10, :] = 0.0  # an unseen row at y = 0.525 m
+    log_odds[10, 2] = 3.0  # with one occupied cell in it, centre (0.125, 0.525)
+    grid = OccupancyGrid(geo, log_odds)
+    assert obstacles_near(grid, 0.5, 0.5, 0.4).shape == (1, 2)  # occupied only
+    every = obstacles_near(grid, 0.5, 0.5, 0.4, unknown=True)
+    assert np.all(every[:, 1] == 0.525) and every.shape[0] >= 16  # row 10 across the window
+    # Driven north along x = 0.525 m to y = 0.6 m, then east: the unseen cells of row 10
+    # within 0.19 m of that are left out (from x = 0.375 m on: 0.325 m is 0.20 m away).
+    trail = np.array([[0.525, 0.0], [0.525, 0.6], [0.9, 0.6]])
+    left = obstacles_near(grid, 0.5, 0.5, 0.4, True, trail, 0.19)
+    kept = every[every[:, 0] < 0.35]
+    np.testing.assert_allclose(np.sort(left[:, 0]), np.sort(kept[:, 0]))
+    assert np.all(left[:, 1] == 0.525)
+    assert np.isclose(left, [0.125, 0.525]).all(axis=1).any()  # the occupied cell stays
+    one = obstacles_near(grid, 0.5, 0.5, 0.4, True, np.array([[0.525, 0.525]]), 0.19)
+    assert one.shape[0] == every.shape[0] - 7  # a single position: x 0.375 … 0.675 m out
+    crossed = log_odds.copy()
+    crossed[10, 11] = 3.0  # an occupied cell under the trail is never left out
+    near = obstacles_near(OccupancyGrid(geo, crossed), 0.5, 0.5, 0.4, True, trail, 0.19)
+    assert np.isclose(near, [0.575, 0.525]).all(axis=1).any()
+
+
 def test_the_follower_shortens_its_carrot_round_a_corner_and_blocks_in_a_dead_end() -> None:
     # An L-shaped path with an obstacle mapped late just beside its second leg: the full
     # lookahead's arc swings round to it, a nearer carrot keeps to the first leg.
