@@ -103,8 +103,8 @@ def build_costmap(
     is lethal only when an occupied cell lies within the bare robot_radius_m: the inflation
     margin, unknown space and its margin are waived where the robot has already been (a gap
     it entered, seen better from inside, can look narrower than radius + margin and would
-    shut it in). Such cells cost the most an
-    open cell can (1 + wall_cost_scale), so plans use them only where nothing else leads.
+    shut it in). Such cells cost the most an open cell can (1 + wall_cost_scale), so plans
+    use them only where nothing else leads.
     """
     p = params or CostmapParams()
     occupied = _mask(occupied, "occupied", geometry)
