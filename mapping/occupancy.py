@@ -30,7 +30,8 @@ class OccupancyParams:
     probability is ≥ `occupied_thresh`, *free* when ≤ `free_thresh`, and *unknown* otherwise
     (a cell never observed has p = 0.5). With the defaults one hit makes a cell occupied
     (p = 0.70) and one pass makes it free (p = 0.40).
-    `grow_margin_m` is the space [m] added around the seen area whenever a growing grid grows.
+    `grow_margin_m` is the space [m] added around the seen area whenever a growing grid grows;
+    it grows as soon as a scan reaches within half that of an edge.
     """
 
     log_odds_hit: float = 0.85
@@ -344,12 +345,20 @@ class OccupancyGrid:
     def _grow_to_cover(self, x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> None:
         g = self._geometry
         res = g.resolution_m
+        margin = self._params.grow_margin_m
         if g.width > 0 and g.height > 0:
+            # Grow before seen space comes within half the margin of an edge: beyond the edge
+            # there are no unknown cells, so a corridor seen up to it would have no frontier.
+            keep = 0.5 * margin
             x_end = g.origin_x_m + g.width * res
             y_end = g.origin_y_m + g.height * res
-            if x_lo >= g.origin_x_m and y_lo >= g.origin_y_m and x_hi < x_end and y_hi < y_end:
+            if (
+                x_lo - keep >= g.origin_x_m
+                and y_lo - keep >= g.origin_y_m
+                and x_hi + keep < x_end
+                and y_hi + keep < y_end
+            ):
                 return
-        margin = self._params.grow_margin_m
         # Cell index bounds on the global lattice (cell i covers [i·res, (i+1)·res)).
         lo_c = math.floor((x_lo - margin) / res)
         hi_c = math.floor((x_hi + margin) / res)

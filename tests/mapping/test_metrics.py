@@ -57,7 +57,9 @@ def test_an_occupancy_grid_after_a_scan() -> None:
 
 
 def test_one_measure_follows_a_grid_as_it_grows() -> None:
-    truth_geometry = GridGeometry(0.02, -4.0, -2.0, 400, 200)
+    # Truth cell centres off the map's cell boundaries: one exactly on a boundary falls on
+    # either side by rounding, which differs from one grid geometry to the next.
+    truth_geometry = GridGeometry(0.02, -4.001, -2.001, 400, 200)
     xy = truth_geometry.cell_to_world(*np.indices(truth_geometry.shape))
     truth = np.hypot(xy[..., 0], xy[..., 1]) < 2.0
     measure = ExploredFraction(truth, truth_geometry)

@@ -169,6 +169,20 @@ def test_growth_keeps_old_cells_where_they_were() -> None:
     assert occupied_xy <= now_xy
 
 
+def test_a_growing_grid_keeps_unknown_space_beyond_what_was_seen() -> None:
+    # Driving along a corridor in small steps: each scan ends inside the grid, but the grid
+    # grows before seen space comes within half the margin (1 m) of an edge, so there is
+    # always unknown space beyond it for a frontier to face.
+    g = OccupancyGrid.growing(RES)
+    scan = LaserScan(-0.2, 0.2, 0.1, 0.0, 3.5, np.full(5, np.inf, np.float32))
+    for step in range(40):
+        g.update(scan, Pose2D(0.1 * step, 0.0, 0.0), no_return_clear_m=3.0)
+        seen = np.nonzero(g.free_mask())
+        x_far = g.geometry.cell_to_world(seen[0], seen[1])[:, 0].max()
+        edge = g.geometry.origin_x_m + g.geometry.width * RES
+        assert edge - x_far >= 0.5 * g.params.grow_margin_m - RES, step
+
+
 def test_fixed_grid_cuts_rays_at_its_bounds() -> None:
     geometry = GridGeometry(RES, 0.0, 0.0, 20, 20)
     g = OccupancyGrid.fixed(geometry)
