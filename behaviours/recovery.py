@@ -11,6 +11,7 @@ from py_trees.common import Access, Status
 from behaviours import keys
 from behaviours.errors import WedgedError
 from behaviours.robot_behaviour import RobotBehaviour
+from mapping.geometry import Pose2D
 from motion.commands import VelocityCommand
 from motion.safety import SafetyParams, arc_is_clear, obstacles_near
 
@@ -20,9 +21,10 @@ class NeedsRecovery(RobotBehaviour):
     failed as "bumped"/"stuck", else FAILURE. Reads EXPLORE_FAILURE; writes ROBOT_BUMPED.
 
     Each SUCCESS begins a recovery. When `max_in_place` recoveries in a row have begun
-    within `in_place_m` [m] of the previous one's start and another is needed there, it
-    raises WedgedError naming the place: the mission ends with an error (everything seen
-    is kept) instead of spinning there until the time limit.
+    within `in_place_m` [m] of the previous one's start, the robot never getting farther in
+    between, and another is needed there, it raises WedgedError naming the place: the
+    mission ends with an error (everything seen is kept) instead of spinning there until the
+    time limit.
     """
 
     def __init__(
@@ -41,22 +43,22 @@ class NeedsRecovery(RobotBehaviour):
         bumped = self.robot.base.is_bumped()
         self.bb.set(keys.ROBOT_BUMPED, bumped)
         failure = self.bb.get(keys.EXPLORE_FAILURE) if self.bb.exists(keys.EXPLORE_FAILURE) else ""
+        pose = self.robot.pose.pose_map()
+        last = self._last_start
+        near = last is not None and (
+            math.hypot(pose.x_m - last[0], pose.y_m - last[1]) <= self.in_place_m
+        )
         if bumped or failure in ("bumped", "stuck"):
-            self._count_in_place()
+            self._count_in_place(pose, near)
             self.feedback_message = "bumped" if bumped else failure
             return Status.SUCCESS
+        if not near:
+            self._in_place = 0  # it got away from there: the next recovery counts anew
         self.feedback_message = "clear"
         return Status.FAILURE
 
-    def _count_in_place(self) -> None:
-        pose = self.robot.pose.pose_map()
-        last = self._last_start
-        if last is not None and math.hypot(pose.x_m - last[0], pose.y_m - last[1]) <= (
-            self.in_place_m
-        ):
-            self._in_place += 1
-        else:
-            self._in_place = 1
+    def _count_in_place(self, pose: Pose2D, near: bool) -> None:
+        self._in_place = self._in_place + 1 if near else 1
         self._last_start = (pose.x_m, pose.y_m)
         if self._in_place > self.max_in_place:
             raise WedgedError(

@@ -3,7 +3,7 @@
 Cells closer to an obstacle than the robot radius plus a margin are lethal (cost +inf); the rest
 cost 1 per metre travelled, plus an optional extra cost near walls that decays exponentially
 with the clearance, so paths keep to the middle of corridors when asked to. Along the robot's
-own trail only the bare robot radius counts: where its body has been, it fits.
+own trail only the robot's radius and 1 cm count: where its body has been, it fits.
 """
 
 from __future__ import annotations
@@ -34,6 +34,9 @@ class CostmapParams:
     unknown_margin_m [m]: with unknown_is_lethal, cells this close to an unknown cell are
     lethal too — unseen space may hold furniture, and a depth camera cannot see what is
     nearer than its minimum range, so the robot keeps off what it has not seen.
+    trail_clearance_m [m]: along the robot's own trail a cell is lethal only when an occupied
+    cell lies within this (the follower's SafetyParams.contact_m: the radius and 1 cm), so
+    that whatever is planned there the follower will drive.
     """
 
     robot_radius_m: float = 0.18
@@ -42,9 +45,11 @@ class CostmapParams:
     wall_cost_decay_m: float = 0.25
     unknown_is_lethal: bool = True
     unknown_margin_m: float = 0.0
+    trail_clearance_m: float = 0.19
 
     def __post_init__(self) -> None:
-        for name in ("robot_radius_m", "inflation_margin_m", "wall_cost_scale", "unknown_margin_m"):
+        names = ("robot_radius_m", "inflation_margin_m", "wall_cost_scale", "unknown_margin_m")
+        for name in (*names, "trail_clearance_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"{name} {value} must be finite and ≥ 0")
@@ -100,7 +105,7 @@ def build_costmap(
     occupied, unknown: (H, W) bool masks on `geometry` (row 0 at the smallest y).
     trail: optional (H, W) bool, the cells the robot's centre has been in (`trail_mask`).
     Returns the CostMap; unknown cells are lethal when params.unknown_is_lethal. A trail cell
-    is lethal only when an occupied cell lies within the bare robot_radius_m: the inflation
+    is lethal only when an occupied cell lies within params.trail_clearance_m: the inflation
     margin, unknown space and its margin are waived where the robot has already been (a gap
     it entered, seen better from inside, can look narrower than radius + margin and would
     shut it in). Such cells cost the most an open cell can (1 + wall_cost_scale), so plans
@@ -120,7 +125,7 @@ def build_costmap(
     squeezed = np.zeros(geometry.shape, dtype=bool)
     if trail is not None:
         trail = _mask(trail, "trail", geometry)
-        squeezed = lethal & trail & (clearance > p.robot_radius_m + 1e-9)
+        squeezed = lethal & trail & (clearance > p.trail_clearance_m + 1e-9)
         lethal &= ~squeezed
     cost = np.ones(geometry.shape, dtype=np.float64)
     open_cells = ~lethal & np.isfinite(clearance_cells)

@@ -13,7 +13,7 @@ import numpy as np
 
 from mapping.astar import PlannedPath, cost_to_go, plan_path
 from mapping.costmap import CostMap, CostmapParams, build_costmap, trail_mask
-from mapping.errors import NoFrontierError
+from mapping.errors import NoFrontierError, NoPathError
 from mapping.frontiers import (
     Blacklist,
     FrontierParams,
@@ -84,15 +84,22 @@ def choose_goal(
     from inside, and would shut it in. Such a choice has `squeeze` set.
     Raises NoFrontierError when none is reachable or all reachable ones are blacklisted or
     visited (the message says which)."""
+    masks = _Masks(
+        free=grid.free_mask(),
+        unknown=open_unknown(
+            grid.unknown_mask(), grid.geometry.resolution_m, params.frontiers.min_unknown_area_m2
+        ),
+        occupied=grid.occupied_mask(),
+    )
     costmap = build_costmap_of(grid, params)
-    scored = _score_from(grid, robot, costmap, params)
+    scored, why = _score_from(grid, robot, costmap, params, masks)
     squeeze = False
     if not scored and trail_xy_m is not None:
         costmap = build_costmap_of(grid, params, trail_xy_m)
-        scored = _score_from(grid, robot, costmap, params)
+        scored, why = _score_from(grid, robot, costmap, params, masks)
         squeeze = True
     if not scored:
-        raise NoFrontierError("no reachable frontier left to explore")
+        raise NoFrontierError("no reachable frontier left to explore" + why)
     fresh = [
         s
         for s in scored
@@ -110,28 +117,44 @@ def choose_goal(
     return GoalChoice(chosen, fresh, costmap, squeeze)
 
 
+@dataclass(frozen=True, eq=False)
+class _Masks:
+    """(H, W) bool masks of one grid: free, open unknown (no pockets), occupied."""
+
+    free: np.ndarray
+    unknown: np.ndarray
+    occupied: np.ndarray
+
+
 def _score_from(
-    grid: OccupancyGrid, robot: Pose2D, costmap: CostMap, params: ExplorationParams
-) -> list[ScoredFrontier]:
-    """The frontiers reachable from the robot on `costmap`, scored, best first."""
+    grid: OccupancyGrid,
+    robot: Pose2D,
+    costmap: CostMap,
+    params: ExplorationParams,
+    masks: _Masks,
+) -> tuple[list[ScoredFrontier], str]:
+    """The frontiers reachable from the robot on `costmap`, scored, best first; none, with
+    the reason as a suffix for the message, when the robot has no way out of an obstacle's
+    inflation."""
     robot_xy = (robot.x_m, robot.y_m)
-    wave = cost_to_go(costmap, robot_xy)
-    unknown = open_unknown(
-        grid.unknown_mask(), grid.geometry.resolution_m, params.frontiers.min_unknown_area_m2
-    )
+    try:
+        wave = cost_to_go(costmap, robot_xy)
+    except NoPathError as err:
+        return [], f" ({err})"
     frontiers = find_frontiers(
-        grid.free_mask(), unknown, costmap, np.isfinite(wave), params.frontiers
+        masks.free, masks.unknown, costmap, np.isfinite(wave), params.frontiers
     )
-    return score_frontiers(
+    scored = score_frontiers(
         frontiers,
         params.strategy,
         robot_xy,
         wave,
-        unknown,
-        grid.occupied_mask(),
+        masks.unknown,
+        masks.occupied,
         grid.geometry,
         params.frontiers,
     )
+    return scored, ""
 
 
 def plan_to(costmap: CostMap, robot: Pose2D, goal_xy_m: tuple[float, float]) -> PlannedPath:

@@ -78,8 +78,11 @@ def obstacles_near(
         swept = np.asarray(swept_xy_m, dtype=np.float64).reshape(-1, 2)
         a, b = (swept[:-1], swept[1:]) if swept.shape[0] > 1 else (swept, swept)
         reach = radius_m + swept_radius_m
-        near = np.all(np.abs(a - (x_m, y_m)) <= reach, axis=1)
-        near |= np.all(np.abs(b - (x_m, y_m)) <= reach, axis=1)
+        centre = np.array([x_m, y_m])
+        # segments whose bounding box meets the window grown by swept_radius_m
+        near = np.all(
+            (np.minimum(a, b) <= centre + reach) & (np.maximum(a, b) >= centre - reach), axis=1
+        )
         if near.any():
             unseen = unseen[_distance_to_segments(unseen, a[near], b[near]) > swept_radius_m]
     return np.concatenate([points, unseen])

@@ -166,13 +166,21 @@ def test_recovery_after_recovery_in_one_place_ends_the_mission_as_wedged() -> No
     robot.bumped = True
     guard = NeedsRecovery(max_in_place=3, in_place_m=0.1)
     guard.setup(robot=robot.ports())
-    for _ in range(3):
-        guard.tick_once()
-        assert guard.status == Status.SUCCESS
-        robot.pose = Pose2D(robot.pose.x_m + 0.05, 1.0, 0.0)  # backed up a little, bumped again
-    robot.pose = Pose2D(3.0, 1.0, 0.0)  # free and bumped elsewhere: the count starts again
-    for _ in range(3):
-        guard.tick_once()
-        assert guard.status == Status.SUCCESS
-    with pytest.raises(WedgedError, match=r"wedged at \(3\.00, 1\.00\): 3 recoveries"):
+
+    def recoveries(n: int) -> None:
+        for _ in range(n):
+            guard.tick_once()
+            assert guard.status == Status.SUCCESS
+            robot.pose = Pose2D(robot.pose.x_m + 0.05, 1.0, 0.0)  # backed up a little
+
+    recoveries(3)
+    robot.pose = Pose2D(3.0, 1.0, 0.0)  # bumped elsewhere: the count starts again
+    recoveries(3)
+    robot.bumped = False
+    robot.pose = Pose2D(3.5, 1.0, 0.0)  # free, it drove away between two recoveries ...
+    guard.tick_once()
+    assert guard.status == Status.FAILURE
+    robot.pose, robot.bumped = Pose2D(3.15, 1.0, 0.0), True  # ... and came back: anew
+    recoveries(3)
+    with pytest.raises(WedgedError, match=r"wedged at \(3\.30, 1\.00\): 3 recoveries"):
         guard.tick_once()

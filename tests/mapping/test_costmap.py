@@ -88,7 +88,7 @@ def _wall_with_gap() -> tuple[np.ndarray, GridGeometry]:
     return occ, geo
 
 
-def test_along_the_trail_only_the_bare_radius_is_lethal() -> None:
+def test_along_the_trail_only_the_contact_distance_is_lethal() -> None:
     occ, geo = _wall_with_gap()
     unk = np.zeros(geo.shape, dtype=bool)
     unk[45:, :] = True  # unseen space north of the wall
@@ -99,7 +99,9 @@ def test_along_the_trail_only_the_bare_radius_is_lethal() -> None:
     aside = np.array([[1.375, 0.5], [1.375, 2.5]])  # along col 27, 0.10 m from the wall end
     cm = build_costmap(occ, unk, geo, p, trail_mask(through, geo) | trail_mask(aside, geo))
     assert cm.cost[30, 30] == 3.0  # waived, at the highest cost an open cell has
-    assert np.isinf(cm.cost[30, 27])  # on the trail but within the bare radius
+    assert np.isinf(cm.cost[30, 27])  # on the trail but 0.10 m from the wall's end
+    assert np.isinf(cm.cost[33, 27])  # 0.180 m: within trail_clearance_m (0.19), not radius
+    assert cm.cost[34, 27] == 3.0  # 0.224 m
     assert np.isinf(cm.cost[30, 29])  # beside the trail: the margin holds
     assert cm.cost[47, 30] == 3.0  # unknown, but the robot has been there
     assert np.isinf(cm.cost[47, 31])

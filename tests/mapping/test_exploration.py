@@ -111,8 +111,12 @@ def test_shut_in_by_the_margin_the_robot_leaves_along_its_trail() -> None:
     gx, gy = choice.chosen.frontier.goal_xy_m
     assert gx > 3.75
     path = plan_to(choice.costmap, robot, (gx, gy))
-    crossing = path.points_m[np.argmin(np.abs(path.points_m[:, 0] - 3.025))]
-    assert abs(crossing[1] - 1.525) <= 0.05  # through the gap, on the trail
+    pts = path.points_m
+    t = np.linspace(0.0, 1.0, 50)[None, :, None]
+    dense = (pts[:-1, None, :] + t * (pts[1:, None, :] - pts[:-1, None, :])).reshape(-1, 2)
+    in_wall = dense[(dense[:, 0] >= 3.0) & (dense[:, 0] <= 3.05)]  # the wall's column
+    assert in_wall.shape[0] > 0
+    assert np.all((in_wall[:, 1] >= 1.35) & (in_wall[:, 1] <= 1.70))  # through the gap
 
 
 def test_with_a_frontier_in_reach_the_trail_changes_nothing() -> None:
@@ -124,3 +128,23 @@ def test_with_a_frontier_in_reach_the_trail_changes_nothing() -> None:
     assert not plain.squeeze and not along.squeeze
     assert along.chosen.frontier.goal_xy_m == plain.chosen.frontier.goal_xy_m
     assert np.array_equal(along.costmap.cost, plain.costmap.cost)
+
+
+def test_deep_in_a_passage_too_narrow_for_the_margin_the_trail_leads_out() -> None:
+    """A 0.35 m passage 2 m long (its middle 0.20 m from the walls, under radius + margin,
+    0.23 m) between a seen room and seen space with a frontier; the robot stands in its middle,
+    more than 0.5 m from any cell the margin leaves open."""
+    geo = GridGeometry(0.05, 0.0, 0.0, 120, 40)
+    log_odds = np.zeros(geo.shape, np.float32)
+    log_odds[1:39, 1:101] = -2.0
+    log_odds[[0, 39], :101] = 3.0
+    log_odds[:, 0] = 3.0
+    log_odds[:16, 40:81] = 3.0
+    log_odds[24:, 40:81] = 3.0
+    grid = OccupancyGrid(geo, log_odds)
+    robot = Pose2D(3.025, 1.025, 0.0)
+    with pytest.raises(NoFrontierError, match="inflated obstacle"):
+        choose_goal(grid, robot, Blacklist(), 0.0, ExplorationParams())
+    trail = np.array([[4.5, 1.025], [3.025, 1.025]])  # it drove in from the east
+    choice = choose_goal(grid, robot, Blacklist(), 0.0, ExplorationParams(), trail_xy_m=trail)
+    assert choice.squeeze and choice.chosen.frontier.goal_xy_m[0] > 4.5

@@ -83,6 +83,9 @@ def test_unknown_cells_the_robot_has_driven_over_are_left_out() -> None:
     assert np.isclose(left, [0.125, 0.525]).all(axis=1).any()  # the occupied cell stays
     one = obstacles_near(grid, 0.5, 0.5, 0.4, True, np.array([[0.525, 0.525]]), 0.19)
     assert one.shape[0] == every.shape[0] - 7  # a single position: x 0.375 … 0.675 m out
+    long_leg = np.array([[0.525, -5.0], [0.525, 5.0]])  # both ends far outside the window
+    far = obstacles_near(grid, 0.5, 0.5, 0.4, True, long_leg, 0.19)
+    assert far.shape[0] == every.shape[0] - 7
     crossed = log_odds.copy()
     crossed[10, 11] = 3.0  # an occupied cell under the trail is never left out
     near = obstacles_near(OccupancyGrid(geo, crossed), 0.5, 0.5, 0.4, True, trail, 0.19)
