@@ -9,6 +9,7 @@ import numpy as np
 from py_trees.common import Access, Status
 
 from behaviours import keys
+from behaviours.board import squeezing
 from behaviours.robot_behaviour import RobotBehaviour
 from motion.path_follower import FollowerParams, follow_path
 from motion.safety import SafetyParams, obstacles_near
@@ -51,10 +52,9 @@ class DrivePath(RobotBehaviour):
     def initialise(self) -> None:
         self._path = np.asarray(self.bb.get(keys.EXPLORE_PATH), dtype=np.float64)
         self._progress_m = 0.0
-        squeeze = self.bb.exists(keys.EXPLORE_SQUEEZE) and bool(self.bb.get(keys.EXPLORE_SQUEEZE))
         self._check = (
             dataclasses.replace(self.safety, clearance_m=self.safety.contact_m)
-            if squeeze
+            if squeezing(self.bb)
             else self.safety
         )
         self.stuck.reset()

@@ -8,6 +8,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from behaviours import keys
+from behaviours.board import robot_trail, squeezing
 from behaviours.robot_behaviour import RobotBehaviour
 from mapping.costmap import CostMap
 from mapping.errors import NoFrontierError, NoPathError
@@ -23,17 +24,6 @@ def _blacklist(bb: py_trees.blackboard.Client) -> Blacklist:
     if bb.exists(keys.EXPLORE_BLACKLIST):
         return bb.get(keys.EXPLORE_BLACKLIST)
     return Blacklist()
-
-
-def _squeeze(bb: py_trees.blackboard.Client) -> bool:
-    return bool(bb.get(keys.EXPLORE_SQUEEZE)) if bb.exists(keys.EXPLORE_SQUEEZE) else False
-
-
-def _trail(bb: py_trees.blackboard.Client) -> np.ndarray | None:
-    """ROBOT_PATH as (N, 2) [m], or None before the first pose."""
-    if bb.exists(keys.ROBOT_PATH):
-        return np.asarray(bb.get(keys.ROBOT_PATH), dtype=np.float64).reshape(-1, 2)
-    return None
 
 
 class SelectFrontier(RobotBehaviour):
@@ -99,7 +89,7 @@ class SelectFrontier(RobotBehaviour):
                 self.params,
                 current_xy,
                 visited,
-                _trail(self.bb),
+                robot_trail(self.bb),
             )
         except NoFrontierError as err:
             reason = (
@@ -188,8 +178,8 @@ class PlanPath(RobotBehaviour):
                 and costmap.params == self.params.costmap
             ):
                 return costmap
-        squeeze = not self.to_start and _squeeze(self.bb)
-        return build_costmap_of(grid, self.params, _trail(self.bb) if squeeze else None)
+        squeeze = not self.to_start and squeezing(self.bb)
+        return build_costmap_of(grid, self.params, robot_trail(self.bb) if squeeze else None)
 
 
 class BlacklistGoal(RobotBehaviour):

@@ -9,6 +9,7 @@ import numpy as np
 from py_trees.common import Access, Status
 
 from behaviours import keys
+from behaviours.board import robot_trail
 from behaviours.errors import WedgedError
 from behaviours.robot_behaviour import RobotBehaviour
 from mapping.geometry import Pose2D
@@ -169,14 +170,13 @@ class BackUp(TimedMotion):
             pose = self.robot.pose.pose_map()
             reach = self.distance_m + self.safety.clearance_m
             grid = self.bb.get(keys.MAP_OCCUPANCY)
-            trail = self.bb.get(keys.ROBOT_PATH) if self.bb.exists(keys.ROBOT_PATH) else None
             near = obstacles_near(
                 grid,
                 pose.x_m,
                 pose.y_m,
                 reach,
                 unknown=True,
-                swept_xy_m=None if not trail else np.asarray(trail, dtype=np.float64),
+                swept_xy_m=robot_trail(self.bb),
                 swept_radius_m=self.safety.contact_m,
             )
             command = VelocityCommand(self.linear_mps, 0.0)

@@ -1,11 +1,15 @@
-"""Shared test fixtures: paths to the shared real data."""
+"""Shared test fixtures: paths to the shared real data; a small map used by several layers."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from mapping.geometry import GridGeometry
+from mapping.occupancy import OccupancyGrid
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -19,3 +23,20 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.fail(f"shared data not found at {SHARED_DATA}")
     return SHARED_DATA
+
+
+@pytest.fixture
+def room_with_narrow_exit() -> OccupancyGrid:
+    """A walled 3 m × 3 m room, free and seen, whose east wall (x = 3.0 m) has a 0.35 m gap at
+    y 1.35–1.70 m: its middle is 0.20 m from the wall ends, more than the follower's contact
+    distance (0.19 m), less than radius + margin (0.23 m). Beyond it a walled passage to
+    x = 4.8 m, seen, then unseen space (more than the goal radius from the room)."""
+    geo = GridGeometry(0.05, 0.0, 0.0, 130, 60)
+    log_odds = np.zeros(geo.shape, np.float32)
+    log_odds[1:59, 1:60] = -2.0
+    log_odds[[0, 59], :61] = 3.0
+    log_odds[:, [0, 60]] = 3.0
+    log_odds[27:34, 60] = -2.0
+    log_odds[22:39, 61:96] = -2.0
+    log_odds[[21, 39], 61:96] = 3.0
+    return OccupancyGrid(geo, log_odds)

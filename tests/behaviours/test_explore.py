@@ -150,23 +150,11 @@ def test_planning_reuses_the_choices_cost_map_until_the_grid_changes(
     assert plan.status == Status.SUCCESS and built == [before + 1, other.revision]
 
 
-def _room_with_narrow_exit() -> OccupancyGrid:
-    """A walled 3 m × 3 m room with a gap in its east wall (x = 3 m) at y 1.35–1.70 m that
-    the robot (radius 0.18 m) fits through but the margin (0.23 m) shuts, then a walled
-    passage to x = 4.8 m and unseen space."""
-    log_odds = np.zeros((60, 130), np.float32)
-    log_odds[1:59, 1:60] = -2.0
-    log_odds[[0, 59], :61] = 3.0
-    log_odds[:, [0, 60]] = 3.0
-    log_odds[27:34, 60] = -2.0
-    log_odds[22:39, 61:96] = -2.0
-    log_odds[[21, 39], 61:96] = 3.0
-    return OccupancyGrid(GridGeometry(0.05, 0.0, 0.0, 130, 60), log_odds)
-
-
-def test_shut_in_by_the_margin_the_goal_and_its_plan_follow_the_trail() -> None:
+def test_shut_in_by_the_margin_the_goal_and_its_plan_follow_the_trail(
+    room_with_narrow_exit: OccupancyGrid,
+) -> None:
     robot = FakeRobot(Pose2D(1.5, 1.525, 0.0))
-    grid = _room_with_narrow_exit()
+    grid = room_with_narrow_exit
     bb = _board(grid, robot.pose)
     for key in (keys.ROBOT_PATH, keys.EXPLORE_SQUEEZE):
         bb.register_key(key=key, access=Access.WRITE)

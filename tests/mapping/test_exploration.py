@@ -80,24 +80,10 @@ def test_no_path_into_a_wall_names_the_goal() -> None:
         plan_to(build_costmap_of(grid, choice_map), Pose2D(1.0, 2.0, 0.0), (6.0, 2.0))
 
 
-def _room_with_narrow_exit() -> OccupancyGrid:
-    """A walled 3 m × 3 m room, free and seen, whose east wall (x = 3.0 m) has a 0.35 m gap at
-    y 1.35–1.70 m: its middle is 0.20 m from the wall ends, more than the robot radius
-    (0.18 m), less than radius + margin (0.23 m). Beyond it a walled passage 1.75 m long, seen,
-    then unseen space (more than the goal radius from the room)."""
-    geo = GridGeometry(0.05, 0.0, 0.0, 130, 60)
-    log_odds = np.zeros(geo.shape, np.float32)
-    log_odds[1:59, 1:60] = -2.0
-    log_odds[[0, 59], :61] = 3.0
-    log_odds[:, [0, 60]] = 3.0
-    log_odds[27:34, 60] = -2.0
-    log_odds[22:39, 61:96] = -2.0
-    log_odds[[21, 39], 61:96] = 3.0
-    return OccupancyGrid(geo, log_odds)
-
-
-def test_shut_in_by_the_margin_the_robot_leaves_along_its_trail() -> None:
-    grid = _room_with_narrow_exit()
+def test_shut_in_by_the_margin_the_robot_leaves_along_its_trail(
+    room_with_narrow_exit: OccupancyGrid,
+) -> None:
+    grid = room_with_narrow_exit
     robot = Pose2D(1.5, 1.525, 0.0)
     params = ExplorationParams()
     with pytest.raises(NoFrontierError, match="no reachable frontier"):
