@@ -9,7 +9,7 @@ they are grown by a watershed on the distance map so that borders settle in door
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
@@ -59,15 +59,39 @@ class RoomSegmentationParams:
 
 
 def segment_rooms(
-    free: np.ndarray, resolution_m: float, params: RoomSegmentationParams | None = None
+    free: np.ndarray,
+    resolution_m: float,
+    params: RoomSegmentationParams | None = None,
+    distance_m: np.ndarray | None = None,
 ) -> np.ndarray:
     """Label every free cell with a room id.
 
     free: (H, W) bool, True where the cell is known free (walls, furniture and unknown False).
-    resolution_m: cell size [m]. Returns an (H, W) int32 label image: 0 outside the free space,
-    rooms numbered 1..N; free cells unreachable from any room blob get their own label when
-    their component is at least `min_segment_area_m2`, else 0.
+    resolution_m: cell size [m]. distance_m: the `room_distance_m` map of `free` with the same
+    params, when the caller has it (computed here otherwise). Returns an (H, W) int32 label
+    image: 0 outside the free space, rooms numbered 1..N; free cells unreachable from any room
+    blob get their own label when their component is at least `min_segment_area_m2`, else 0.
     """
+    p = params or RoomSegmentationParams()
+    free = _check_mask(free, "free")
+    if distance_m is None:
+        dist_m = room_distance_m(free, resolution_m, p)
+    elif np.shape(distance_m) != free.shape:
+        raise MappingError(f"distance map {np.shape(distance_m)} does not match {free.shape}")
+    else:
+        dist_m = np.asarray(distance_m, dtype=np.float64)
+    cell_area = resolution_m * resolution_m
+    seeds = _hierarchical_seeds(dist_m, p, cell_area)
+    labels = watershed(-dist_m, markers=seeds, mask=free, connectivity=2).astype(np.int32)
+    return _label_leftovers(labels, free, int(round(p.min_segment_area_m2 / cell_area)))
+
+
+def room_distance_m(
+    free: np.ndarray, resolution_m: float, params: RoomSegmentationParams | None = None
+) -> np.ndarray:
+    """(H, W) float64 distance [m] from each cell to the nearest wall, the map that
+    `segment_rooms` thresholds: furniture (small obstacle blobs) ignored, the free space
+    eroded by one cell first. free: (H, W) bool; resolution_m: cell size [m]."""
     p = params or RoomSegmentationParams()
     free = _check_mask(free, "free")
     if not (np.isfinite(resolution_m) and resolution_m > 0.0):
@@ -76,10 +100,51 @@ def segment_rooms(
     # ipa erodes once before the distance transform, so one-pixel gaps in walls stay closed.
     open_space = free | _clutter(free, int(round(p.max_clutter_area_m2 / cell_area)))
     eroded = ndimage.binary_erosion(open_space, structure=_EIGHT)
-    dist_m = distance_to_false(eroded) * resolution_m
-    seeds = _hierarchical_seeds(dist_m, p, cell_area)
-    labels = watershed(-dist_m, markers=seeds, mask=free, connectivity=2).astype(np.int32)
-    return _label_leftovers(labels, free, int(round(p.min_segment_area_m2 / cell_area)))
+    return distance_to_false(eroded) * resolution_m
+
+
+def split_room(
+    distance_m: np.ndarray,
+    room: np.ndarray,
+    resolution_m: float,
+    split_min_core_m2: float,
+    params: RoomSegmentationParams | None = None,
+) -> np.ndarray:
+    """The parts of one room: its own cells segmented again as `segment_rooms` does, but with
+    a smaller `split_min_core_m2` [m²], so that a blob splits where both sides have that much
+    core (a room that the coarser hierarchy kept with its corridor comes apart at the door).
+
+    distance_m: (H, W) the `room_distance_m` map; room: (H, W) bool, the room's cells.
+    Returns (H, W) int32 part ids 1..K on the room's cells (0 elsewhere); every room cell has
+    a part, cells that no part's core reaches joining part 1. K = 1 when nothing splits.
+    """
+    room = _check_mask(room, "room")
+    dist = np.asarray(distance_m, dtype=np.float64)
+    if dist.shape != room.shape:
+        raise MappingError(f"distance map {dist.shape} does not match the room {room.shape}")
+    p = replace(params or RoomSegmentationParams(), split_min_core_m2=split_min_core_m2)
+    seeds = _hierarchical_seeds(np.where(room, dist, 0.0), p, resolution_m * resolution_m)
+    if seeds.max() < 2:
+        return room.astype(np.int32)
+    parts = grow_parts(dist, room, seeds)
+    parts[room & (parts == 0)] = 1
+    return _renumber(parts)
+
+
+def grow_parts(distance_m: np.ndarray, room: np.ndarray, markers: np.ndarray) -> np.ndarray:
+    """(H, W) int32: the marker ids (> 0) grown over the room's cells as `segment_rooms` grows
+    its seeds (a watershed on the distance map, so borders settle in doorways); room cells
+    that no marker reaches stay 0. distance_m: (H, W) `room_distance_m`; room: (H, W) bool;
+    markers: (H, W) int, 0 where unmarked."""
+    room = _check_mask(room, "room")
+    if np.shape(distance_m) != room.shape or np.shape(markers) != room.shape:
+        raise MappingError(
+            f"distance map {np.shape(distance_m)} and markers {np.shape(markers)} must match "
+            f"the room {room.shape}"
+        )
+    inside = np.where(room, np.asarray(distance_m, dtype=np.float64), 0.0)
+    marks = np.where(room, np.asarray(markers), 0).astype(np.int32)
+    return watershed(-inside, markers=marks, mask=room, connectivity=2).astype(np.int32)
 
 
 def _clutter(free: np.ndarray, max_cells: int) -> np.ndarray:

@@ -177,7 +177,13 @@ def _rooms(rooms: np.ndarray, geometry: GridGeometry) -> np.ndarray:
 def room_label(belief: RoomBelief) -> str:
     """A room's category: the most probable one that a room can be (never `doorway`, which is
     the zone around a door, painted by `doorway_zones`)."""
-    dist = belief.distribution.copy()
+    return room_category(belief.distribution)
+
+
+def room_category(distribution: np.ndarray) -> str:
+    """The most probable category of an (8,) distribution in CATEGORIES order that a room
+    can be (any but `doorway`)."""
+    dist = np.array(distribution, dtype=np.float64)
     dist[CATEGORIES.index("doorway")] = -1.0
     return CATEGORIES[int(np.argmax(dist))]
 

@@ -9,20 +9,34 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from mapping.geometry import GridGeometry
 from mapping.occupancy import OccupancyGrid
-from mapping.rooms import RoomSegmentationParams, segment_rooms
+from mapping.rooms import (
+    RoomSegmentationParams,
+    grow_parts,
+    room_distance_m,
+    segment_rooms,
+    split_room,
+)
 from mapping.semantic import (
     PlaceObservation,
     RoomBelief,
     doorway_zones,
     fuse_rooms,
     paint_categories,
+    room_category,
+    room_label,
+    room_of_point,
 )
 
 DOORWAY_RADIUS_M = 1.0
 """A doorway is the zone within about 1 m of a door opening, on either side."""
+SPLIT_MIN_CORE_M2 = 0.35
+"""A room whose places disagree is segmented again with this core area [m²] (the rooms'
+min_room_area_m2) instead of split_min_core_m2's 1.75 m²: an office that the coarse hierarchy
+kept with its corridor (its core too small beside furniture) comes apart at its door."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,11 +55,13 @@ class SemanticMap:
 @dataclass(frozen=True, eq=False)
 class RoomLayout:
     """The rooms of a grid before any place is fused in: rooms (H, W) int32 ids on
-    `geometry` (0 = none) and doorways (H, W) bool."""
+    `geometry` (0 = none), doorways (H, W) bool, and distance_m (H, W) float64, the
+    `room_distance_m` map the rooms were segmented on [m]."""
 
     geometry: GridGeometry
     rooms: np.ndarray
     doorways: np.ndarray
+    distance_m: np.ndarray
 
 
 def segment_layout(
@@ -54,20 +70,76 @@ def segment_layout(
     """Segment the grid's free space into rooms and find the doorway zones between them (the
     costly half of the semantic map; it does not depend on the places)."""
     geometry = grid.geometry
-    rooms = segment_rooms(grid.free_mask(), geometry.resolution_m, rooms_params)
+    free = grid.free_mask()
+    distance_m = room_distance_m(free, geometry.resolution_m, rooms_params)
+    rooms = segment_rooms(free, geometry.resolution_m, rooms_params, distance_m)
     doorways = doorway_zones(rooms, DOORWAY_RADIUS_M, geometry.resolution_m)
-    return RoomLayout(geometry, rooms, doorways)
+    return RoomLayout(geometry, rooms, doorways, distance_m)
 
 
 def annotate_layout(
     layout: RoomLayout, observations: tuple[PlaceObservation, ...] | list[PlaceObservation]
 ) -> SemanticMap:
-    """Fuse the places' beliefs per room of `layout` and paint each room with its belief."""
-    beliefs = fuse_rooms(layout.rooms, layout.geometry, list(observations))
-    categories = paint_categories(layout.rooms, beliefs, layout.doorways)
-    return SemanticMap(
-        layout.geometry, layout.rooms, beliefs, categories, layout.doorways, tuple(observations)
+    """Split the rooms of `layout` whose places disagree (`split_disagreeing_rooms`), fuse the
+    places' beliefs per room and paint each room with its belief."""
+    rooms = split_disagreeing_rooms(layout, observations)
+    doorways = (
+        layout.doorways
+        if rooms is layout.rooms
+        else doorway_zones(rooms, DOORWAY_RADIUS_M, layout.geometry.resolution_m)
     )
+    beliefs = fuse_rooms(rooms, layout.geometry, list(observations))
+    categories = paint_categories(rooms, beliefs, doorways)
+    return SemanticMap(layout.geometry, rooms, beliefs, categories, doorways, tuple(observations))
+
+
+def split_disagreeing_rooms(
+    layout: RoomLayout, observations: tuple[PlaceObservation, ...] | list[PlaceObservation]
+) -> np.ndarray:
+    """(H, W) int32 room ids: `layout.rooms`, except that a room whose places disagree is
+    split into the parts of a finer segmentation (`split_room` with SPLIT_MIN_CORE_M2), when
+    those parts' fused places name different categories. The parts that name one category
+    become one room, grown back over the room's cells with no place (so each border settles
+    in the doorway between them); the first category keeps the room's id. Returns
+    `layout.rooms` itself when no room splits.
+
+    If every place of a room names one category (`room_category`), so does the fusion of any
+    of its parts, so only rooms whose places name different categories are segmented again.
+    """
+    geometry = layout.geometry
+    by_room: dict[int, list[PlaceObservation]] = {}
+    for obs in observations:
+        rid = room_of_point(layout.rooms, geometry, obs.pose.x_m, obs.pose.y_m)
+        by_room.setdefault(rid, []).append(obs)
+    rooms = layout.rooms
+    boxes = ndimage.find_objects(layout.rooms)
+    next_id = int(layout.rooms.max(initial=0)) + 1
+    for rid, placed in sorted(by_room.items()):
+        if len({room_category(o.probabilities) for o in placed}) < 2:
+            continue
+        box = boxes[rid - 1]
+        cells = layout.rooms[box] == rid
+        parts = np.zeros(layout.rooms.shape, dtype=np.int32)
+        parts[box] = split_room(
+            layout.distance_m[box], cells, geometry.resolution_m, SPLIT_MIN_CORE_M2
+        )
+        if parts.max() < 2:
+            continue
+        beliefs = fuse_rooms(parts, geometry, placed)
+        categories = sorted({room_label(b) for b in beliefs.values()})
+        if len(categories) < 2:
+            continue
+        markers = np.zeros(cells.shape, dtype=np.int32)
+        for part, belief in beliefs.items():
+            markers[parts[box] == part] = categories.index(room_label(belief)) + 1
+        grown = grow_parts(layout.distance_m[box], cells, markers)
+        if rooms is layout.rooms:
+            rooms = layout.rooms.copy()
+        window = rooms[box]
+        for k in range(2, len(categories) + 1):
+            window[grown == k] = next_id
+            next_id += 1
+    return rooms
 
 
 def build_semantic_map(

@@ -14,8 +14,11 @@ from mapping.rooms import (
     RoomSegmentationParams,
     _hierarchical_seeds,
     ground_truth_rooms,
+    grow_parts,
+    room_distance_m,
     score_segmentation,
     segment_rooms,
+    split_room,
 )
 
 PLANS = (
@@ -54,6 +57,48 @@ def test_small_room_off_a_corridor_is_its_own_room() -> None:
     assert labels[86, 120] != labels[40, 120]
     assert len(np.unique(labels[20:60, 20:220])) <= 2  # the door's cells may join the room
     assert len(np.unique(labels[25:55, 25:215])) == 1
+
+
+def _corridor_with_small_office() -> np.ndarray:
+    """A 1.6 m x 11.5 m corridor and, behind a 0.25 m wall and a 0.9 m door, a 1.6 m x 1.6 m
+    office whose core (under 1.75 m²) keeps it with the corridor; 0.05 m cells."""
+    free = np.zeros((80, 240), bool)
+    free[5:37, 5:235] = True
+    free[42:74, 100:132] = True
+    free[37:42, 107:125] = True
+    return free
+
+
+def test_a_room_splits_at_its_door_with_a_smaller_core() -> None:
+    free = _corridor_with_small_office()
+    dist = room_distance_m(free, 0.05)
+    rooms = segment_rooms(free, 0.05, distance_m=dist)
+    assert np.array_equal(rooms, segment_rooms(free, 0.05))
+    assert set(np.unique(rooms)) == {0, 1}  # the coarse hierarchy keeps the office
+    parts = split_room(dist, rooms == 1, 0.05, 0.35)
+    assert set(np.unique(parts)) == {0, 1, 2}
+    assert np.array_equal(parts > 0, rooms == 1)
+    office, corridor = parts[58, 116], parts[20, 116]
+    assert office != corridor
+    assert (parts[42:74, 100:132] == office).all()
+    assert (parts[5:37, 5:235] == corridor).all()
+    # with the coarse core nothing splits
+    assert np.array_equal(split_room(dist, rooms == 1, 0.05, 1.75), (rooms == 1).astype(np.int32))
+
+
+def test_parts_grow_over_their_room_only() -> None:
+    free = _corridor_with_small_office()
+    dist = room_distance_m(free, 0.05)
+    room = free.copy()
+    room[:, 200:] = False  # the far end of the corridor is another room
+    markers = np.zeros(free.shape, np.int32)
+    markers[20, 20] = 1
+    markers[60, 116] = 2
+    grown = grow_parts(dist, room, markers)
+    assert (grown[~room] == 0).all() and (grown[room] > 0).all()
+    assert (grown[42:74, 100:132] == 2).all() and (grown[5:37, 5:100] == 1).all()
+    with pytest.raises(MappingError, match="must match"):
+        grow_parts(dist[:10], room, markers)
 
 
 def test_score_by_hand() -> None:

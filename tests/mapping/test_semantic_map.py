@@ -1,0 +1,112 @@
+"""The semantic map: a room whose places disagree splits at its door; one whose places agree
+stays whole."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mapping.geometry import GridGeometry, Pose2D
+from mapping.map_files import MapFile
+from mapping.occupancy import OccupancyGrid
+from mapping.semantic import PlaceObservation
+from mapping.semantic_map import (
+    RoomLayout,
+    annotate_layout,
+    build_semantic_map,
+    segment_layout,
+    split_disagreeing_rooms,
+)
+from perception.categories import CATEGORIES
+
+GEO = GridGeometry(0.05, 0.0, 0.0, 240, 80)
+CORRIDOR_XY = [(1.0, 1.0), (4.0, 1.0), (9.0, 1.0)]
+OFFICE_XY = (5.8, 2.9)
+
+
+def _grid() -> OccupancyGrid:
+    """A 1.6 m x 11.5 m corridor (y 0.25–1.85 m) and, behind a 0.9 m door, a 1.6 m x 1.6 m
+    office (x 5.0–6.6 m, y 2.1–3.7 m) that the rooms' 1.75 m² core keeps with the corridor."""
+    occupancy = np.full(GEO.shape, 100, np.int8)
+    occupancy[5:37, 5:235] = 0
+    occupancy[42:74, 100:132] = 0
+    occupancy[37:42, 107:125] = 0
+    return MapFile(occupancy, GEO).to_grid()
+
+
+def _layout() -> RoomLayout:
+    return segment_layout(_grid())
+
+
+def _place(xy: tuple[float, float], category: str, p: float = 0.8) -> PlaceObservation:
+    v = np.full(8, (1 - p) / 7)
+    v[CATEGORIES.index(category)] = p
+    return PlaceObservation(Pose2D(xy[0], xy[1], 0.0), v)
+
+
+def _at(image: np.ndarray, xy: tuple[float, float]) -> int:
+    row, col = (int(v) for v in GEO.world_to_cell(*xy))
+    return int(image[row, col])
+
+
+def test_the_layout_keeps_the_office_with_its_corridor() -> None:
+    layout = _layout()
+    assert int(layout.rooms.max()) == 1 and layout.distance_m.shape == GEO.shape
+    assert not layout.doorways.any()
+
+
+def test_an_office_whose_place_disagrees_splits_at_its_door() -> None:
+    layout = _layout()
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "office")]
+    semantic = annotate_layout(layout, places)
+    office = _at(semantic.rooms, OFFICE_XY)
+    assert office != _at(semantic.rooms, (1.0, 1.0))
+    assert {_at(semantic.rooms, xy) for xy in CORRIDOR_XY} == {_at(semantic.rooms, (1.0, 1.0))}
+    assert (semantic.rooms[42:74, 100:132] == office).all()
+    assert np.array_equal(semantic.rooms > 0, layout.rooms > 0)
+    # each side painted with its own places' category, and a doorway at the door
+    cats = semantic.categories
+    assert CATEGORIES[_at(cats, (5.8, 3.5))] == "office"
+    assert CATEGORIES[_at(cats, (1.0, 1.0))] == "corridor"
+    assert CATEGORIES[_at(cats, (5.8, 1.9))] == "doorway"
+    assert not semantic.doorways[:, :80].any()  # no doorway far from the door
+    assert {b.label for b in semantic.beliefs.values()} == {"corridor", "office"}
+
+
+def test_a_room_whose_places_agree_is_not_segmented_again() -> None:
+    layout = _layout()
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "corridor")]
+    assert split_disagreeing_rooms(layout, places) is layout.rooms
+    semantic = annotate_layout(layout, places)
+    assert semantic.doorways is layout.doorways
+    assert CATEGORIES[_at(semantic.categories, (5.8, 3.5))] == "corridor"
+
+
+def test_parts_that_fuse_to_one_category_stay_one_room() -> None:
+    # The corridor's places disagree, but the corridor part fuses to corridor, and so does the
+    # office part with a weak office vote beside a strong corridor one.
+    layout = _layout()
+    places = [
+        _place((1.0, 1.0), "corridor"),
+        _place((9.0, 1.0), "laboratory", 0.3),
+        _place(OFFICE_XY, "corridor", 0.9),
+        _place((5.6, 3.2), "office", 0.3),
+    ]
+    assert split_disagreeing_rooms(layout, places) is layout.rooms
+
+
+def test_a_doorway_place_does_not_split_a_room() -> None:
+    # doorway is never a room's category: a place named doorway votes with its runner-up
+    layout = _layout()
+    v = np.full(8, 0.02)
+    v[CATEGORIES.index("doorway")] = 0.6
+    v[CATEGORIES.index("corridor")] = 0.28
+    door = PlaceObservation(Pose2D(5.8, 1.9, 0.0), v)
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [door]
+    assert split_disagreeing_rooms(layout, places) is layout.rooms
+
+
+def test_build_semantic_map_is_segment_then_annotate() -> None:
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "office")]
+    built = build_semantic_map(_grid(), places)
+    assert np.array_equal(built.categories, annotate_layout(_layout(), places).categories)
+    assert int(built.rooms.max()) == 2
