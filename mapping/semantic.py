@@ -188,11 +188,14 @@ def room_category(distribution: np.ndarray) -> str:
     return CATEGORIES[int(np.argmax(dist))]
 
 
-def doorway_zones(rooms: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
+def doorway_zones(
+    rooms: np.ndarray, radius_m: float, resolution_m: float, max_width_m: float = math.inf
+) -> np.ndarray:
     """(H, W) bool: room cells within `radius_m` [m] of a boundary between their room and
     another, the doors of a segmented map. As the ground truth's doorway (about 1 m either
     side of a door), a zone covers the two rooms that meet there and never reaches through
-    a wall into a third room.
+    a wall into a third room. A boundary longer than `max_width_m` [m] (the diagonal of its
+    cells' bounding box) is no door but a cut through open space, and gets no zone.
 
     rooms: (H, W) int room ids (0 = none); resolution_m: cell size [m].
     """
@@ -210,6 +213,9 @@ def doorway_zones(rooms: np.ndarray, radius_m: float, resolution_m: float) -> np
     reach = int(math.ceil(radius_m / resolution_m)) + 1
     pieces, _ = ndimage.label(boundary, structure=np.ones((3, 3), dtype=bool))
     for piece, box in enumerate(ndimage.find_objects(pieces), start=1):
+        extent_m = math.hypot(box[0].stop - box[0].start, box[1].stop - box[1].start)
+        if extent_m * resolution_m > max_width_m:
+            continue
         # One door's boundary cells (both rooms' sides), their box widened by the radius.
         rows = slice(max(box[0].start - reach, 0), min(box[0].stop + reach, rooms.shape[0]))
         cols = slice(max(box[1].start - reach, 0), min(box[1].stop + reach, rooms.shape[1]))

@@ -33,6 +33,10 @@ from mapping.semantic import (
 
 DOORWAY_RADIUS_M = 1.0
 """A doorway is the zone within about 1 m of a door opening, on either side."""
+DOOR_MAX_WIDTH_M = 2.5
+"""The longest border between two rooms that is a door [m]. The shared plans' doors are
+0.8–1.2 m wide, their labs' open cubicle fronts 2.0–2.6 m; a longer border is where the
+segmentation cut a hall or a corridor through open space."""
 SPLIT_MIN_CORE_M2 = 0.35
 """A room whose places disagree is segmented again with this core area [m²] (the rooms'
 min_room_area_m2) instead of split_min_core_m2's 1.75 m²: an office that the coarse hierarchy
@@ -73,7 +77,7 @@ def segment_layout(
     free = grid.free_mask()
     distance_m = room_distance_m(free, geometry.resolution_m, rooms_params)
     rooms = segment_rooms(free, geometry.resolution_m, rooms_params, distance_m)
-    doorways = doorway_zones(rooms, DOORWAY_RADIUS_M, geometry.resolution_m)
+    doorways = doorway_zones(rooms, DOORWAY_RADIUS_M, geometry.resolution_m, DOOR_MAX_WIDTH_M)
     return RoomLayout(geometry, rooms, doorways, distance_m)
 
 
@@ -86,7 +90,7 @@ def annotate_layout(
     doorways = (
         layout.doorways
         if rooms is layout.rooms
-        else doorway_zones(rooms, DOORWAY_RADIUS_M, layout.geometry.resolution_m)
+        else doorway_zones(rooms, DOORWAY_RADIUS_M, layout.geometry.resolution_m, DOOR_MAX_WIDTH_M)
     )
     beliefs = fuse_rooms(rooms, layout.geometry, list(observations))
     categories = paint_categories(rooms, beliefs, doorways)

@@ -108,6 +108,22 @@ def test_a_doorway_zone_never_reaches_through_a_wall_into_a_third_room() -> None
     assert zones[2:8, 14:16].all() and zones[2:8, 20:24].all()
 
 
+def test_a_border_longer_than_a_door_gets_no_doorway_zone() -> None:
+    from mapping.semantic import doorway_zones
+
+    # A 4 m x 3 m hall cut in two along a 3 m border, and beside it a room behind a 1 m door.
+    rooms = np.zeros((60, 140), int)
+    rooms[:, :40] = 1
+    rooms[:, 40:80] = 2
+    rooms[:, 82:] = 3
+    rooms[:, 80:82] = 0  # the wall
+    rooms[20:40, 80:82] = 3  # the door
+    zones = doorway_zones(rooms, 0.5, 0.05, max_width_m=2.5)
+    assert not zones[:, :65].any()  # the door's zone reaches 0.5 m into room 2 only
+    assert zones[30, 70:90].all() and not zones[5, 70:90].any()
+    assert doorway_zones(rooms, 0.5, 0.05)[:, 30:50].all()  # without a limit: the whole cut
+
+
 def test_painted_rooms_are_never_doorway_but_doorway_zones_are() -> None:
     from mapping.semantic import RoomBelief, paint_categories
 
