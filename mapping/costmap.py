@@ -35,8 +35,9 @@ class CostmapParams:
     lethal too — unseen space may hold furniture, and a depth camera cannot see what is
     nearer than its minimum range, so the robot keeps off what it has not seen.
     trail_clearance_m [m]: along the robot's own trail a cell is lethal only when an occupied
-    cell lies within this (the follower's SafetyParams.contact_m: the radius and 1 cm), so
-    that whatever is planned there the follower will drive.
+    cell lies within this (at least the follower's SafetyParams.contact_m, the radius and
+    1 cm; trees.exploration.TreeParams refuses less), so that whatever is planned there the
+    follower will drive.
     """
 
     robot_radius_m: float = 0.18

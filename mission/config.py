@@ -215,7 +215,10 @@ def _apply(instance: Any, values: Any, source: str, prefix: str) -> Any:
     try:
         return dataclasses.replace(instance, **changes)
     except Exception as err:  # values fine alone, refused together (e.g. two thresholds)
-        given = ", ".join(f"{_join(prefix, k)}={v!r}" for k, v in changes.items())
+        given = ", ".join(
+            _join(prefix, k) if dataclasses.is_dataclass(v) else f"{_join(prefix, k)}={v!r}"
+            for k, v in changes.items()
+        )
         raise ConfigError(f"{source}: {given}: {str(err).splitlines()[0]}") from err
 
 

@@ -95,6 +95,16 @@ class TreeParams:
     reselect_after_s: float = 5.0
     stitch_mode: str = "orb"
 
+    def __post_init__(self) -> None:
+        # What the planner opens along the trail must be what the squeezing follower drives.
+        trail_m = self.exploration.costmap.trail_clearance_m
+        if trail_m < self.safety.contact_m:
+            raise ValueError(
+                f"exploration.costmap.trail_clearance_m {trail_m} m is under safety.contact_m "
+                f"{self.safety.contact_m} m: the follower would refuse what is planned along "
+                "the robot's trail"
+            )
+
 
 def create_observe_place(params: TreeParams, name: str) -> py_trees.behaviour.Behaviour:
     """Capture 8 views → start segmenting the rooms → stitch → classify → annotate the map

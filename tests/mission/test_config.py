@@ -178,6 +178,13 @@ def test_the_config_is_written_atomically(tmp_path: Path) -> None:
         ("rotation: {gain_per_s: 0}\n", "rotation.gain_per_s", "0"),
         ("recovery: {max_in_place: 0}\n", "recovery.max_in_place", "0"),
         ("recovery: {max_in_place: 2.5}\n", "recovery.max_in_place", "2.5"),
+        # two sections that must agree: the trail the planner opens and what the follower drives
+        (
+            "exploration: {costmap: {trail_clearance_m: 0.15}}\n",
+            "exploration.costmap.trail_clearance_m",
+            "0.15",
+        ),
+        ("safety: {contact_m: 0.22}\n", "safety.contact_m", "0.22"),
     ],
 )
 def test_a_bad_entry_is_one_line_naming_file_key_and_value(
