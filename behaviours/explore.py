@@ -124,10 +124,13 @@ class PlanPath(RobotBehaviour):
 
     Blackboard: reads MAP_OCCUPANCY, ROBOT_POSE and the target — EXPLORE_GOAL's goal, or
     MISSION_START when `to_start` — and EXPLORE_SQUEEZE with ROBOT_PATH; writes EXPLORE_PATH
-    ((N, 2) [m]). SUCCESS with a path, FAILURE (NoPathError's message as feedback) when
-    there is none. Instant. Plans on the cost map the goal was chosen on (EXPLORE_COSTMAP)
-    while the grid has not changed since (the same tick), else on a new one, with the margins
-    waived along the trail when the goal was chosen so (EXPLORE_SQUEEZE).
+    ((N, 2) [m]), and EXPLORE_SQUEEZE when `to_start`. SUCCESS with a path, FAILURE
+    (NoPathError's message as feedback) when there is none. Instant. Plans on the cost map the
+    goal was chosen on (EXPLORE_COSTMAP) while the grid has not changed since (the same tick),
+    else on a new one, with the margins waived along the trail when the goal was chosen so
+    (EXPLORE_SQUEEZE). The start lies on the robot's trail, so when it cannot be reached with
+    the margins, the robot goes back the way it came: the path is planned with the margins
+    waived along the trail and EXPLORE_SQUEEZE is set for the drive.
     """
 
     def __init__(
@@ -147,10 +150,11 @@ class PlanPath(RobotBehaviour):
             keys.ROBOT_PATH,
             target,
             keys.EXPLORE_COSTMAP,
-            keys.EXPLORE_SQUEEZE,
         ):
             self.bb.register_key(key=key, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_PATH, access=Access.WRITE)
+        squeeze_access = Access.WRITE if to_start else Access.READ
+        self.bb.register_key(key=keys.EXPLORE_SQUEEZE, access=squeeze_access)
 
     def update(self) -> Status:
         grid = self.bb.get(keys.MAP_OCCUPANCY)
@@ -160,13 +164,26 @@ class PlanPath(RobotBehaviour):
             target = (start.x_m, start.y_m)
         else:
             target = self.bb.get(keys.EXPLORE_GOAL).frontier.goal_xy_m
+        along_trail = False
         try:
             path = plan_to(self._costmap(grid), pose, target)
         except NoPathError as err:
-            self.feedback_message = str(err)
-            return Status.FAILURE
+            trail = robot_trail(self.bb)
+            if not self.to_start or trail is None:
+                self.feedback_message = str(err)
+                return Status.FAILURE
+            try:
+                path = plan_to(build_costmap_of(grid, self.params, trail), pose, target)
+            except NoPathError:
+                self.feedback_message = str(err)
+                return Status.FAILURE
+            along_trail = True
+        if self.to_start:
+            self.bb.set(keys.EXPLORE_SQUEEZE, along_trail)
         self.bb.set(keys.EXPLORE_PATH, np.asarray(path.points_m))
-        self.feedback_message = f"{path.length_m:.1f} m, {len(path.points_m)} waypoints"
+        self.feedback_message = f"{path.length_m:.1f} m, {len(path.points_m)} waypoints" + (
+            " along the trail" if along_trail else ""
+        )
         return Status.SUCCESS
 
     def _costmap(self, grid: OccupancyGrid) -> CostMap:

@@ -190,8 +190,20 @@ def run_sim_mission(
             termination_reason=outcome.termination_reason,
             stage_seconds=outcome.stage_seconds,
             error=outcome.error,
+            distance_to_start_m=_distance_to_start_m(snapshot),
         )
     write_json_atomic(out_dir / "report.json", report)
-    log.info("mission ended: %s", outcome.termination_reason)
+    home = report["distance_to_start_m"]
+    log.info(
+        "mission ended: %s%s",
+        outcome.termination_reason,
+        "" if home is None else f", {home:.2f} m from the start",
+    )
     py_trees.blackboard.Blackboard.clear()
     return report
+
+
+def _distance_to_start_m(snapshot: dict[str, Any]) -> float | None:
+    """From the robot's last pose to the mission's start [m], None when either is missing."""
+    pose, start = snapshot.get(keys.ROBOT_POSE), snapshot.get(keys.MISSION_START)
+    return None if pose is None or start is None else float(pose.distance_to(start))

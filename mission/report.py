@@ -110,8 +110,10 @@ def build_report(
     termination_reason: str,
     stage_seconds: dict[str, list[float]],
     error: str = "",
+    distance_to_start_m: float | None = None,
 ) -> dict[str, Any]:
-    """report.json's content."""
+    """report.json's content. distance_to_start_m: from where the robot ended to where it
+    started [m] (None when either is unknown)."""
     coverage = explored_fraction(grid, world.reachable_free, world.geometry) if grid else 0.0
     accuracy, errors = semantic_figures(semantic, grid, world)
     return {
@@ -130,6 +132,7 @@ def build_report(
         "collisions": collisions,
         "termination_reason": termination_reason,
         "error": error,
+        "distance_to_start_m": distance_to_start_m,
         "median_stage_s": stage_medians(stage_seconds),
         "coverage_trace": {
             "time_s": trace.times_s,

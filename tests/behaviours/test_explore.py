@@ -176,3 +176,24 @@ def test_shut_in_by_the_margin_the_goal_and_its_plan_follow_the_trail(
     bb.set(keys.EXPLORE_SQUEEZE, False)
     plan.tick_once()
     assert plan.status == Status.FAILURE  # without it the gap is shut
+
+
+def test_shut_in_at_the_end_the_robot_goes_home_along_its_trail(
+    room_with_narrow_exit: OccupancyGrid,
+) -> None:
+    robot = FakeRobot(Pose2D(1.5, 1.525, 0.0))
+    bb = _board(room_with_narrow_exit, robot.pose)
+    bb.set(keys.MISSION_START, Pose2D(4.5, 1.525, 0.0))  # beyond the gap
+    bb.register_key(key=keys.ROBOT_PATH, access=Access.WRITE)
+    home = PlanPath(to_start=True)
+    home.setup(robot=robot.ports())
+    home.tick_once()
+    assert home.status == Status.FAILURE  # no trail yet: shut in
+    bb.set(keys.ROBOT_PATH, [(4.5, 1.525), (1.5, 1.525)])
+    home.tick_once()
+    assert home.status == Status.SUCCESS and home.feedback_message.endswith("along the trail")
+    assert home.bb.get(keys.EXPLORE_PATH)[-1, 0] > 4.4 and home.bb.get(keys.EXPLORE_SQUEEZE)
+    # with the margins enough (the robot already outside), the trail is not needed
+    bb.set(keys.ROBOT_POSE, Pose2D(4.0, 1.525, 0.0))
+    home.tick_once()
+    assert home.status == Status.SUCCESS and not home.bb.get(keys.EXPLORE_SQUEEZE)

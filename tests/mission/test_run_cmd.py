@@ -41,6 +41,12 @@ def test_a_short_mission_writes_its_outputs(tmp_path: Path) -> None:
     assert report["termination_reason"] == "time_limit" and report["sim_time_s"] >= 40.0
     assert report["places"] >= 1 and 0.0 < report["coverage"] < 1.0
     assert report["collisions"] == 0
+    home = report["distance_to_start_m"]
+    assert isinstance(home, float) and home >= 0.0
+    assert (
+        f"mission ended: time_limit, {home:.2f} m from the start"
+        in (out / "mission.log").read_text()
+    )
     for name in (
         "semantic_map.png",
         "semantic_map.json",
@@ -136,6 +142,7 @@ def test_the_default_world_is_explored_to_its_targets(tmp_path: Path) -> None:
     assert report["termination_reason"] == "no_frontiers"
     assert report["coverage"] >= 0.95 and report["semantic_accuracy"] >= 0.90
     assert report["collisions"] == 0
+    assert report["distance_to_start_m"] <= 0.2  # back home (the follower's tolerance 0.15 m)
     assert report["places"] == len(list((out / "places").iterdir()))
     errors = report["semantic_errors"]  # the largest confusions, largest first
     assert errors and [e["cells"] for e in errors] == sorted(
