@@ -74,6 +74,8 @@ def segment_rooms(
     """
     p = params or RoomSegmentationParams()
     free = _check_mask(free, "free")
+    if not (np.isfinite(resolution_m) and resolution_m > 0.0):
+        raise MappingError(f"resolution {resolution_m} m must be > 0")
     if distance_m is None:
         dist_m = room_distance_m(free, resolution_m, p)
     elif np.shape(distance_m) != free.shape:
@@ -116,7 +118,8 @@ def split_room(
 
     distance_m: (H, W) the `room_distance_m` map; room: (H, W) bool, the room's cells.
     Returns (H, W) int32 part ids 1..K on the room's cells (0 elsewhere); every room cell has
-    a part, cells that no part's core reaches joining part 1. K = 1 when nothing splits.
+    a part (the few that no part's watershed reaches, cut off from every core, join part 1).
+    K = 1 when nothing splits, 0 for an empty room.
     """
     room = _check_mask(room, "room")
     dist = np.asarray(distance_m, dtype=np.float64)

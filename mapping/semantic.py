@@ -180,6 +180,15 @@ def room_label(belief: RoomBelief) -> str:
     return room_category(belief.distribution)
 
 
+def has_room_vote(probabilities: np.ndarray, floor: float = PROBABILITY_FLOOR) -> bool:
+    """Whether an (8,) distribution in CATEGORIES order has a say in a room's category: some
+    category other than doorway above `floor`. Below it the fusion floors them all alike, so
+    such a place (all but sure it stands in a door) favours no room category."""
+    p = np.array(probabilities, dtype=np.float64)
+    p[CATEGORIES.index("doorway")] = 0.0
+    return bool(p.max() > floor)
+
+
 def room_category(distribution: np.ndarray) -> str:
     """The most probable category of an (8,) distribution in CATEGORIES order that a room
     can be (any but `doorway`)."""

@@ -25,6 +25,7 @@ from mapping.semantic import (
     RoomBelief,
     doorway_zones,
     fuse_rooms,
+    has_room_vote,
     paint_categories,
     room_category,
     room_label,
@@ -59,13 +60,15 @@ class SemanticMap:
 @dataclass(frozen=True, eq=False)
 class RoomLayout:
     """The rooms of a grid before any place is fused in: rooms (H, W) int32 ids on
-    `geometry` (0 = none), doorways (H, W) bool, and distance_m (H, W) float64, the
-    `room_distance_m` map the rooms were segmented on [m]."""
+    `geometry` (0 = none), doorways (H, W) bool, distance_m (H, W) float64, the
+    `room_distance_m` map the rooms were segmented on [m], and the params they were
+    segmented with."""
 
     geometry: GridGeometry
     rooms: np.ndarray
     doorways: np.ndarray
     distance_m: np.ndarray
+    params: RoomSegmentationParams
 
 
 def segment_layout(
@@ -74,11 +77,12 @@ def segment_layout(
     """Segment the grid's free space into rooms and find the doorway zones between them (the
     costly half of the semantic map; it does not depend on the places)."""
     geometry = grid.geometry
+    params = rooms_params or RoomSegmentationParams()
     free = grid.free_mask()
-    distance_m = room_distance_m(free, geometry.resolution_m, rooms_params)
-    rooms = segment_rooms(free, geometry.resolution_m, rooms_params, distance_m)
+    distance_m = room_distance_m(free, geometry.resolution_m, params)
+    rooms = segment_rooms(free, geometry.resolution_m, params, distance_m)
     doorways = doorway_zones(rooms, DOORWAY_RADIUS_M, geometry.resolution_m, DOOR_MAX_WIDTH_M)
-    return RoomLayout(geometry, rooms, doorways, distance_m)
+    return RoomLayout(geometry, rooms, doorways, distance_m, params)
 
 
 def annotate_layout(
@@ -103,33 +107,36 @@ def split_disagreeing_rooms(
     """(H, W) int32 room ids: `layout.rooms`, except that a room whose places disagree is
     split into the parts of a finer segmentation (`split_room` with SPLIT_MIN_CORE_M2), when
     those parts' fused places name different categories. The parts that name one category
-    become one room, grown back over the room's cells with no place (so each border settles
-    in the doorway between them); the first category keeps the room's id. Returns
-    `layout.rooms` itself when no room splits.
+    are grown back over the room's cells with no place (so each border settles in the
+    doorway between them), and each connected piece of the result is a room; the first keeps
+    the room's id. Returns `layout.rooms` itself when no room splits.
 
-    If every place of a room names one category (`room_category`), so does the fusion of any
-    of its parts, so only rooms whose places name different categories are segmented again.
+    Only places with a say in a room's category vote (`has_room_vote`: a place all but sure
+    of doorway adds the same to every room category). If every voting place of a room names
+    one category (`room_category`), so does the fusion of any of its parts, so only rooms
+    whose voters name different categories are segmented again.
     """
     geometry = layout.geometry
     by_room: dict[int, list[PlaceObservation]] = {}
     for obs in observations:
         rid = room_of_point(layout.rooms, geometry, obs.pose.x_m, obs.pose.y_m)
-        by_room.setdefault(rid, []).append(obs)
+        if has_room_vote(obs.probabilities):
+            by_room.setdefault(rid, []).append(obs)
     rooms = layout.rooms
     boxes = ndimage.find_objects(layout.rooms)
     next_id = int(layout.rooms.max(initial=0)) + 1
-    for rid, placed in sorted(by_room.items()):
-        if len({room_category(o.probabilities) for o in placed}) < 2:
+    for rid, voters in sorted(by_room.items()):
+        if len({room_category(o.probabilities) for o in voters}) < 2:
             continue
         box = boxes[rid - 1]
         cells = layout.rooms[box] == rid
         parts = np.zeros(layout.rooms.shape, dtype=np.int32)
         parts[box] = split_room(
-            layout.distance_m[box], cells, geometry.resolution_m, SPLIT_MIN_CORE_M2
+            layout.distance_m[box], cells, geometry.resolution_m, SPLIT_MIN_CORE_M2, layout.params
         )
         if parts.max() < 2:
             continue
-        beliefs = fuse_rooms(parts, geometry, placed)
+        beliefs = fuse_rooms(parts, geometry, voters)
         categories = sorted({room_label(b) for b in beliefs.values()})
         if len(categories) < 2:
             continue
@@ -140,9 +147,15 @@ def split_disagreeing_rooms(
         if rooms is layout.rooms:
             rooms = layout.rooms.copy()
         window = rooms[box]
-        for k in range(2, len(categories) + 1):
-            window[grown == k] = next_id
-            next_id += 1
+        first = True
+        for k in range(1, len(categories) + 1):
+            pieces, n = ndimage.label(grown == k, structure=np.ones((3, 3), dtype=bool))
+            for piece in range(1, n + 1):
+                if first:  # keeps rid
+                    first = False
+                    continue
+                window[pieces == piece] = next_id
+                next_id += 1
     return rooms
 
 

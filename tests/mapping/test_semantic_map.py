@@ -4,7 +4,10 @@ stays whole."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from scipy import ndimage
 
+from mapping import semantic_map
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.map_files import MapFile
 from mapping.occupancy import OccupancyGrid
@@ -23,18 +26,24 @@ CORRIDOR_XY = [(1.0, 1.0), (4.0, 1.0), (9.0, 1.0)]
 OFFICE_XY = (5.8, 2.9)
 
 
-def _grid() -> OccupancyGrid:
+def _grid(second_office: bool = False) -> OccupancyGrid:
     """A 1.6 m x 11.5 m corridor (y 0.25–1.85 m) and, behind a 0.9 m door, a 1.6 m x 1.6 m
-    office (x 5.0–6.6 m, y 2.1–3.7 m) that the rooms' 1.75 m² core keeps with the corridor."""
+    office (x 5.0–6.6 m, y 2.1–3.7 m) that the rooms' 1.75 m² core keeps with the corridor;
+    with `second_office` another such office at x 8.0–9.6 m."""
     occupancy = np.full(GEO.shape, 100, np.int8)
     occupancy[5:37, 5:235] = 0
-    occupancy[42:74, 100:132] = 0
-    occupancy[37:42, 107:125] = 0
+    for c0 in (100, 160) if second_office else (100,):
+        occupancy[42:74, c0 : c0 + 32] = 0
+        occupancy[37:42, c0 + 7 : c0 + 25] = 0
     return MapFile(occupancy, GEO).to_grid()
 
 
-def _layout() -> RoomLayout:
-    return segment_layout(_grid())
+def _layout(second_office: bool = False) -> RoomLayout:
+    return segment_layout(_grid(second_office))
+
+
+def _no_split(*args: object, **kwargs: object) -> np.ndarray:
+    raise AssertionError("split_room was called")
 
 
 def _place(xy: tuple[float, float], category: str, p: float = 0.8) -> PlaceObservation:
@@ -72,9 +81,12 @@ def test_an_office_whose_place_disagrees_splits_at_its_door() -> None:
     assert {b.label for b in semantic.beliefs.values()} == {"corridor", "office"}
 
 
-def test_a_room_whose_places_agree_is_not_segmented_again() -> None:
+def test_a_room_whose_places_agree_is_not_segmented_again(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     layout = _layout()
     places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "corridor")]
+    monkeypatch.setattr(semantic_map, "split_room", _no_split)
     assert split_disagreeing_rooms(layout, places) is layout.rooms
     semantic = annotate_layout(layout, places)
     assert semantic.doorways is layout.doorways
@@ -94,15 +106,49 @@ def test_parts_that_fuse_to_one_category_stay_one_room() -> None:
     assert split_disagreeing_rooms(layout, places) is layout.rooms
 
 
-def test_a_doorway_place_does_not_split_a_room() -> None:
+def test_a_doorway_place_does_not_split_a_room(monkeypatch: pytest.MonkeyPatch) -> None:
     # doorway is never a room's category: a place named doorway votes with its runner-up
     layout = _layout()
     v = np.full(8, 0.02)
     v[CATEGORIES.index("doorway")] = 0.6
     v[CATEGORIES.index("corridor")] = 0.28
     door = PlaceObservation(Pose2D(5.8, 1.9, 0.0), v)
-    places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [door]
+    # and a place all but sure of doorway (every other category floored) has no vote at all
+    sure = np.full(8, 1e-4)
+    sure[CATEGORIES.index("office")] = 9e-4
+    sure[CATEGORIES.index("doorway")] = 1.0 - sure.sum() + 1e-4
+    in_door = PlaceObservation(Pose2D(*OFFICE_XY, 0.0), sure)
+    assert in_door.label == "doorway"
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [door, in_door]
+    monkeypatch.setattr(semantic_map, "split_room", _no_split)
     assert split_disagreeing_rooms(layout, places) is layout.rooms
+
+
+def test_three_categories_make_three_rooms() -> None:
+    layout = _layout(second_office=True)
+    assert int(layout.rooms.max()) == 1
+    second = (8.8, 2.9)
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY]
+    places += [_place(OFFICE_XY, "office"), _place(second, "water_room")]
+    semantic = annotate_layout(layout, places)
+    ids = {_at(semantic.rooms, xy) for xy in ((1.0, 1.0), OFFICE_XY, second)}
+    assert len(ids) == 3 and int(semantic.rooms.max()) == 3
+    painted = {CATEGORIES[_at(semantic.categories, xy)] for xy in ((1.0, 1.0), (5.8, 3.5))}
+    assert painted == {"corridor", "office"}
+    assert CATEGORIES[_at(semantic.categories, (8.8, 3.5))] == "water_room"
+
+
+def test_two_offices_of_one_category_stay_two_rooms() -> None:
+    # Both offices name office: one category, but two rooms, never one spread over the corridor.
+    layout = _layout(second_office=True)
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY]
+    places += [_place(OFFICE_XY, "office"), _place((8.8, 2.9), "office")]
+    rooms = split_disagreeing_rooms(layout, places)
+    first, second, corridor = (_at(rooms, xy) for xy in (OFFICE_XY, (8.8, 2.9), (1.0, 1.0)))
+    assert len({first, second, corridor}) == 3
+    for rid in (first, second, corridor):
+        _, pieces = ndimage.label(rooms == rid, structure=np.ones((3, 3), bool))
+        assert pieces == 1
 
 
 def test_build_semantic_map_is_segment_then_annotate() -> None:

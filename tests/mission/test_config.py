@@ -195,6 +195,7 @@ def test_a_bad_entry_is_one_line_naming_file_key_and_value(
     lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert len(lines) == 1, lines
     assert str(path) in lines[0] and key in lines[0] and value in lines[0], lines[0]
+    assert "Params(" not in lines[0]  # a section is named, never printed whole
     assert not (tmp_path / "o").exists()
 
 
