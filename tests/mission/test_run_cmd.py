@@ -1,4 +1,5 @@
-"""`semantic-explorer run`: a short mission writes every output; bad input is one line."""
+"""`semantic-explorer run`: a short mission writes every output, a small building is explored
+and named to the end; bad input is one line."""
 
 from __future__ import annotations
 
@@ -7,10 +8,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 
+from mission.backends.sim.worldspec import load_world
 from mission.cli import main
 from mission.config import load_config
+from perception.categories import CATEGORIES
 
 
 def test_a_short_mission_writes_its_outputs(tmp_path: Path) -> None:
@@ -120,6 +125,40 @@ def test_resume_after_an_interrupt_ends_with_the_same_places(tmp_path: Path) -> 
     report = json.loads((cut / "report.json").read_text())
     assert report["places"] == len(after) and report["sim_time_s"] >= 70.0
     assert "resumed after place" in (cut / "mission.log").read_text()
+
+
+def _small_plan(folder: Path) -> Path:
+    """A 12 m x 2 m corridor and three 3.6 m x 4 m rooms off it behind 1 m doors, as a floor
+    plan (0.05 m/px) with its ground truth (the door lines grey)."""
+    plan = np.zeros((160, 260), np.uint8)
+    plan[110:150, 10:250] = 255
+    for c0 in (10, 94, 178):
+        plan[28:108, c0 : c0 + 72] = 255
+        plan[108:110, c0 + 26 : c0 + 46] = 255
+    truth = plan.copy()
+    for c0 in (10, 94, 178):
+        truth[108:110, c0 + 26 : c0 + 46] = 128
+    cv2.imwrite(str(folder / "small.png"), plan)
+    cv2.imwrite(str(folder / "small_gt_segmentation.png"), truth)
+    return folder / "small.png"
+
+
+def test_a_small_building_is_explored_and_named_to_the_end(tmp_path: Path) -> None:
+    # The whole mission, shipped classifier included, in about 10 s on 2 cores.
+    spec = f"floorplan:{_small_plan(tmp_path)}"
+    out = tmp_path / "run"
+    assert main(["run", "--world", spec, "--max-sim-time", "1200", "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["termination_reason"] == "no_frontiers"
+    assert report["coverage"] >= 0.95 and report["collisions"] == 0
+    assert report["semantic_accuracy"] >= 0.85
+    assert report["distance_to_start_m"] <= 0.2
+    places = sorted((out / "places").iterdir())
+    assert len(places) == report["places"] >= 4
+    assert all(json.loads((p / "place.json").read_text())["label"] in CATEGORIES for p in places)
+    truth = {room.category for room in load_world(spec, 0).rooms}
+    named = {room["label"] for room in json.loads((out / "semantic_map.json").read_text())["rooms"]}
+    assert len(truth) == 4 and len(truth & named) >= 3, (truth, named)
 
 
 def test_resume_of_a_folder_without_a_mission_is_one_line(tmp_path: Path) -> None:
