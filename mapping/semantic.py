@@ -198,13 +198,20 @@ def room_category(distribution: np.ndarray) -> str:
 
 
 def doorway_zones(
-    rooms: np.ndarray, radius_m: float, resolution_m: float, max_width_m: float = math.inf
+    rooms: np.ndarray,
+    radius_m: float,
+    resolution_m: float,
+    max_width_m: float = math.inf,
+    labels: dict[int, str] | None = None,
+    same_label_max_width_m: float = math.inf,
 ) -> np.ndarray:
     """(H, W) bool: room cells within `radius_m` [m] of a boundary between their room and
     another, the doors of a segmented map. As the ground truth's doorway (about 1 m either
     side of a door), a zone covers the two rooms that meet there and never reaches through
     a wall into a third room. A boundary longer than `max_width_m` [m] (the diagonal of its
-    cells' bounding box) is no door but a cut through open space, and gets no zone.
+    cells' bounding box) is no door but a cut through open space, and gets no zone; so is
+    one longer than `same_label_max_width_m` whose rooms all have one category in `labels`
+    (room id → category; a room missing from it has none).
 
     rooms: (H, W) int room ids (0 = none); resolution_m: cell size [m].
     """
@@ -222,15 +229,20 @@ def doorway_zones(
     reach = int(math.ceil(radius_m / resolution_m)) + 1
     pieces, _ = ndimage.label(boundary, structure=np.ones((3, 3), dtype=bool))
     for piece, box in enumerate(ndimage.find_objects(pieces), start=1):
-        extent_m = math.hypot(box[0].stop - box[0].start, box[1].stop - box[1].start)
-        if extent_m * resolution_m > max_width_m:
+        extent_m = resolution_m * math.hypot(box[0].stop - box[0].start, box[1].stop - box[1].start)
+        if extent_m > max_width_m:
             continue
         # One door's boundary cells (both rooms' sides), their box widened by the radius.
         rows = slice(max(box[0].start - reach, 0), min(box[0].stop + reach, rooms.shape[0]))
         cols = slice(max(box[1].start - reach, 0), min(box[1].stop + reach, rooms.shape[1]))
         here = pieces[rows, cols] == piece
         window = rooms[rows, cols]
-        for room_id in np.unique(window[here]):
+        meeting = np.unique(window[here])
+        if extent_m > same_label_max_width_m and labels is not None:
+            named = {labels.get(int(room_id)) for room_id in meeting}
+            if len(named) == 1 and None not in named:
+                continue
+        for room_id in meeting:
             edge = here & (window == room_id)
             near = distance_to_false(~edge) * resolution_m
             zones[rows, cols] |= (window == room_id) & (near <= radius_m)

@@ -38,6 +38,10 @@ DOOR_MAX_WIDTH_M = 2.5
 """The longest border between two rooms that is a door [m]. The shared plans' doors are
 0.8–1.2 m wide, their labs' open cubicle fronts 2.0–2.6 m; a longer border is where the
 segmentation cut a hall or a corridor through open space."""
+SAME_CATEGORY_DOOR_MAX_WIDTH_M = 1.2
+"""The longest border between two rooms painted the same category that is a door [m]: the
+widest ordinary door (the plans' and the generated buildings' are 0.8–1.2 m). Wider, it is
+where the segmentation cut one room in two."""
 SPLIT_MIN_CORE_M2 = 0.35
 """A room whose places disagree is segmented again with this core area [m²] (the rooms'
 min_room_area_m2) instead of split_min_core_m2's 1.75 m²: an office that the coarse hierarchy
@@ -60,13 +64,11 @@ class SemanticMap:
 @dataclass(frozen=True, eq=False)
 class RoomLayout:
     """The rooms of a grid before any place is fused in: rooms (H, W) int32 ids on
-    `geometry` (0 = none), doorways (H, W) bool, distance_m (H, W) float64, the
-    `room_distance_m` map the rooms were segmented on [m], and the params they were
-    segmented with."""
+    `geometry` (0 = none), distance_m (H, W) float64, the `room_distance_m` map the rooms
+    were segmented on [m], and the params they were segmented with."""
 
     geometry: GridGeometry
     rooms: np.ndarray
-    doorways: np.ndarray
     distance_m: np.ndarray
     params: RoomSegmentationParams
 
@@ -74,29 +76,32 @@ class RoomLayout:
 def segment_layout(
     grid: OccupancyGrid, rooms_params: RoomSegmentationParams | None = None
 ) -> RoomLayout:
-    """Segment the grid's free space into rooms and find the doorway zones between them (the
-    costly half of the semantic map; it does not depend on the places)."""
+    """Segment the grid's free space into rooms (the costly half of the semantic map; it
+    does not depend on the places)."""
     geometry = grid.geometry
     params = rooms_params or RoomSegmentationParams()
     free = grid.free_mask()
     distance_m = room_distance_m(free, geometry.resolution_m, params)
     rooms = segment_rooms(free, geometry.resolution_m, params, distance_m)
-    doorways = doorway_zones(rooms, DOORWAY_RADIUS_M, geometry.resolution_m, DOOR_MAX_WIDTH_M)
-    return RoomLayout(geometry, rooms, doorways, distance_m, params)
+    return RoomLayout(geometry, rooms, distance_m, params)
 
 
 def annotate_layout(
     layout: RoomLayout, observations: tuple[PlaceObservation, ...] | list[PlaceObservation]
 ) -> SemanticMap:
     """Split the rooms of `layout` whose places disagree (`split_disagreeing_rooms`), fuse the
-    places' beliefs per room and paint each room with its belief."""
+    places' beliefs per room, paint each room with its belief and the doorway zones at its
+    doors (DOOR_MAX_WIDTH_M; SAME_CATEGORY_DOOR_MAX_WIDTH_M between rooms of one category)."""
     rooms = split_disagreeing_rooms(layout, observations)
-    doorways = (
-        layout.doorways
-        if rooms is layout.rooms
-        else doorway_zones(rooms, DOORWAY_RADIUS_M, layout.geometry.resolution_m, DOOR_MAX_WIDTH_M)
-    )
     beliefs = fuse_rooms(rooms, layout.geometry, list(observations))
+    doorways = doorway_zones(
+        rooms,
+        DOORWAY_RADIUS_M,
+        layout.geometry.resolution_m,
+        DOOR_MAX_WIDTH_M,
+        {rid: room_label(b) for rid, b in beliefs.items()},
+        SAME_CATEGORY_DOOR_MAX_WIDTH_M,
+    )
     categories = paint_categories(rooms, beliefs, doorways)
     return SemanticMap(layout.geometry, rooms, beliefs, categories, doorways, tuple(observations))
 

@@ -124,6 +124,26 @@ def test_a_border_longer_than_a_door_gets_no_doorway_zone() -> None:
     assert doorway_zones(rooms, 0.5, 0.05)[:, 30:50].all()  # without a limit: the whole cut
 
 
+def test_a_wide_border_between_rooms_of_one_category_is_no_door() -> None:
+    from mapping.semantic import doorway_zones
+
+    # Room 1 | room 2 along a 2 m border; room 2 | room 3 through a 1 m door.
+    rooms = np.zeros((40, 120), int)
+    rooms[:, :40] = 1
+    rooms[:, 40:80] = 2
+    rooms[:, 82:] = 3
+    rooms[10:30, 80:82] = 3
+    limits = {"max_width_m": 2.5, "same_label_max_width_m": 1.2}
+    hall = {1: "great_hall", 2: "great_hall", 3: "great_hall"}
+    zones = doorway_zones(rooms, 0.5, 0.05, labels=hall, **limits)
+    assert not zones[:, 20:60].any()  # one hall cut in two
+    assert zones[20, 75:90].all()  # a door between two rooms of one category stays
+    mixed = {1: "great_hall", 2: "corridor", 3: "corridor"}
+    assert doorway_zones(rooms, 0.5, 0.05, labels=mixed, **limits)[:, 30:50].all()
+    unlabelled = {2: "great_hall", 3: "great_hall"}  # room 1 not observed yet
+    assert doorway_zones(rooms, 0.5, 0.05, labels=unlabelled, **limits)[:, 30:50].all()
+
+
 def test_painted_rooms_are_never_doorway_but_doorway_zones_are() -> None:
     from mapping.semantic import RoomBelief, paint_categories
 

@@ -60,7 +60,6 @@ def _at(image: np.ndarray, xy: tuple[float, float]) -> int:
 def test_the_layout_keeps_the_office_with_its_corridor() -> None:
     layout = _layout()
     assert int(layout.rooms.max()) == 1 and layout.distance_m.shape == GEO.shape
-    assert not layout.doorways.any()
 
 
 def test_an_office_whose_place_disagrees_splits_at_its_door() -> None:
@@ -89,7 +88,7 @@ def test_a_room_whose_places_agree_is_not_segmented_again(
     monkeypatch.setattr(semantic_map, "split_room", _no_split)
     assert split_disagreeing_rooms(layout, places) is layout.rooms
     semantic = annotate_layout(layout, places)
-    assert semantic.doorways is layout.doorways
+    assert not semantic.doorways.any()  # one room: no border, no doorway
     assert CATEGORIES[_at(semantic.categories, (5.8, 3.5))] == "corridor"
 
 
