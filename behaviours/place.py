@@ -119,9 +119,9 @@ class AnnotateMap(py_trees.behaviour.Behaviour):
     SegmentRooms found (waiting for them if they are not ready).
 
     Blackboard: reads PLACE_CLASSIFICATION, PLACE_POSE, PLACE_ROOMS, MAP_SEMANTIC;
-    writes MAP_SEMANTIC (mapping.semantic_map.SemanticMap). SUCCESS. Within the tick: a few
-    ms, tens of ms when a room whose places disagree is segmented again (40–60 ms measured on
-    office_a's, lab_a's and office_c's final maps).
+    writes MAP_SEMANTIC (mapping.semantic_map.SemanticMap). SUCCESS. Within the tick: tens
+    of ms (the doorway zones, and any room whose places disagree segmented again: 22–45 ms
+    measured on Freiburg79's, office_a's and lab_a's final maps).
     """
 
     def __init__(self, name: str = "Annotate map") -> None:
