@@ -1,8 +1,9 @@
-"""Shared test fixtures: paths to the shared real data; a small map used by several layers."""
+"""Shared test fixtures: paths to the shared real data; small maps used by several layers."""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -40,3 +41,21 @@ def room_with_narrow_exit() -> OccupancyGrid:
     log_odds[22:39, 61:96] = -2.0
     log_odds[[21, 39], 61:96] = 3.0
     return OccupancyGrid(geo, log_odds)
+
+
+@pytest.fixture
+def corridor_with_offices() -> Callable[[int], np.ndarray]:
+    """Free masks (80, 240) bool on 0.05 m cells, origin (0, 0): a 1.6 m x 11.5 m corridor
+    (x 0.25–11.75 m, y 0.25–1.85 m) and, behind a 0.25 m wall and 0.9 m doors, 1 or 2
+    offices of 1.6 m x 1.6 m (x 5.0–6.6 m, then x 8.0–9.6 m; y 2.1–3.7 m), each with under
+    the rooms' 1.75 m² of core, so that the segmentation keeps it with the corridor."""
+
+    def free_mask(offices: int = 1) -> np.ndarray:
+        free = np.zeros((80, 240), bool)
+        free[5:37, 5:235] = True
+        for c0 in (100, 160)[:offices]:
+            free[42:74, c0 : c0 + 32] = True
+            free[37:42, c0 + 7 : c0 + 25] = True
+        return free
+
+    return free_mask

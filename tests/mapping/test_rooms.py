@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -59,18 +60,10 @@ def test_small_room_off_a_corridor_is_its_own_room() -> None:
     assert len(np.unique(labels[25:55, 25:215])) == 1
 
 
-def _corridor_with_small_office() -> np.ndarray:
-    """A 1.6 m x 11.5 m corridor and, behind a 0.25 m wall and a 0.9 m door, a 1.6 m x 1.6 m
-    office whose core (under 1.75 m²) keeps it with the corridor; 0.05 m cells."""
-    free = np.zeros((80, 240), bool)
-    free[5:37, 5:235] = True
-    free[42:74, 100:132] = True
-    free[37:42, 107:125] = True
-    return free
-
-
-def test_a_room_splits_at_its_door_with_a_smaller_core() -> None:
-    free = _corridor_with_small_office()
+def test_a_room_splits_at_its_door_with_a_smaller_core(
+    corridor_with_offices: Callable[[int], np.ndarray],
+) -> None:
+    free = corridor_with_offices(1)
     dist = room_distance_m(free, 0.05)
     rooms = segment_rooms(free, 0.05, distance_m=dist)
     assert np.array_equal(rooms, segment_rooms(free, 0.05))
@@ -86,8 +79,10 @@ def test_a_room_splits_at_its_door_with_a_smaller_core() -> None:
     assert np.array_equal(split_room(dist, rooms == 1, 0.05, 1.75), (rooms == 1).astype(np.int32))
 
 
-def test_parts_grow_over_their_room_only() -> None:
-    free = _corridor_with_small_office()
+def test_parts_grow_over_their_room_only(
+    corridor_with_offices: Callable[[int], np.ndarray],
+) -> None:
+    free = corridor_with_offices(1)
     dist = room_distance_m(free, 0.05)
     room = free.copy()
     room[:, 200:] = False  # the far end of the corridor is another room

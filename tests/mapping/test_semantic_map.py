@@ -3,6 +3,8 @@ stays whole."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -21,25 +23,20 @@ from mapping.semantic_map import (
 )
 from perception.categories import CATEGORIES
 
+Offices = Callable[[int], np.ndarray]
+
 GEO = GridGeometry(0.05, 0.0, 0.0, 240, 80)
 CORRIDOR_XY = [(1.0, 1.0), (4.0, 1.0), (9.0, 1.0)]
 OFFICE_XY = (5.8, 2.9)
 
 
-def _grid(second_office: bool = False) -> OccupancyGrid:
-    """A 1.6 m x 11.5 m corridor (y 0.25–1.85 m) and, behind a 0.9 m door, a 1.6 m x 1.6 m
-    office (x 5.0–6.6 m, y 2.1–3.7 m) that the rooms' 1.75 m² core keeps with the corridor;
-    with `second_office` another such office at x 8.0–9.6 m."""
-    occupancy = np.full(GEO.shape, 100, np.int8)
-    occupancy[5:37, 5:235] = 0
-    for c0 in (100, 160) if second_office else (100,):
-        occupancy[42:74, c0 : c0 + 32] = 0
-        occupancy[37:42, c0 + 7 : c0 + 25] = 0
-    return MapFile(occupancy, GEO).to_grid()
+def _grid(free: np.ndarray) -> OccupancyGrid:
+    """The `corridor_with_offices` mask as a map: offices at x 5.0–6.6 m (and 8.0–9.6 m)."""
+    return MapFile(np.where(free, 0, 100).astype(np.int8), GEO).to_grid()
 
 
-def _layout(second_office: bool = False) -> RoomLayout:
-    return segment_layout(_grid(second_office))
+def _layout(free: np.ndarray) -> RoomLayout:
+    return segment_layout(_grid(free))
 
 
 def _no_split(*args: object, **kwargs: object) -> np.ndarray:
@@ -57,13 +54,13 @@ def _at(image: np.ndarray, xy: tuple[float, float]) -> int:
     return int(image[row, col])
 
 
-def test_the_layout_keeps_the_office_with_its_corridor() -> None:
-    layout = _layout()
+def test_the_layout_keeps_the_office_with_its_corridor(corridor_with_offices: Offices) -> None:
+    layout = _layout(corridor_with_offices(1))
     assert int(layout.rooms.max()) == 1 and layout.distance_m.shape == GEO.shape
 
 
-def test_an_office_whose_place_disagrees_splits_at_its_door() -> None:
-    layout = _layout()
+def test_an_office_whose_place_disagrees_splits_at_its_door(corridor_with_offices: Offices) -> None:
+    layout = _layout(corridor_with_offices(1))
     places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "office")]
     semantic = annotate_layout(layout, places)
     office = _at(semantic.rooms, OFFICE_XY)
@@ -81,9 +78,9 @@ def test_an_office_whose_place_disagrees_splits_at_its_door() -> None:
 
 
 def test_a_room_whose_places_agree_is_not_segmented_again(
-    monkeypatch: pytest.MonkeyPatch,
+    monkeypatch: pytest.MonkeyPatch, corridor_with_offices: Offices
 ) -> None:
-    layout = _layout()
+    layout = _layout(corridor_with_offices(1))
     places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "corridor")]
     monkeypatch.setattr(semantic_map, "split_room", _no_split)
     assert split_disagreeing_rooms(layout, places) is layout.rooms
@@ -92,10 +89,10 @@ def test_a_room_whose_places_agree_is_not_segmented_again(
     assert CATEGORIES[_at(semantic.categories, (5.8, 3.5))] == "corridor"
 
 
-def test_parts_that_fuse_to_one_category_stay_one_room() -> None:
+def test_parts_that_fuse_to_one_category_stay_one_room(corridor_with_offices: Offices) -> None:
     # The corridor's places disagree, but the corridor part fuses to corridor, and so does the
     # office part with a weak office vote beside a strong corridor one.
-    layout = _layout()
+    layout = _layout(corridor_with_offices(1))
     places = [
         _place((1.0, 1.0), "corridor"),
         _place((9.0, 1.0), "laboratory", 0.3),
@@ -105,9 +102,11 @@ def test_parts_that_fuse_to_one_category_stay_one_room() -> None:
     assert split_disagreeing_rooms(layout, places) is layout.rooms
 
 
-def test_a_doorway_place_does_not_split_a_room(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_doorway_place_does_not_split_a_room(
+    monkeypatch: pytest.MonkeyPatch, corridor_with_offices: Offices
+) -> None:
     # doorway is never a room's category: a place named doorway votes with its runner-up
-    layout = _layout()
+    layout = _layout(corridor_with_offices(1))
     v = np.full(8, 0.02)
     v[CATEGORIES.index("doorway")] = 0.6
     v[CATEGORIES.index("corridor")] = 0.28
@@ -123,8 +122,8 @@ def test_a_doorway_place_does_not_split_a_room(monkeypatch: pytest.MonkeyPatch) 
     assert split_disagreeing_rooms(layout, places) is layout.rooms
 
 
-def test_three_categories_make_three_rooms() -> None:
-    layout = _layout(second_office=True)
+def test_three_categories_make_three_rooms(corridor_with_offices: Offices) -> None:
+    layout = _layout(corridor_with_offices(2))
     assert int(layout.rooms.max()) == 1
     second = (8.8, 2.9)
     places = [_place(xy, "corridor") for xy in CORRIDOR_XY]
@@ -137,9 +136,9 @@ def test_three_categories_make_three_rooms() -> None:
     assert CATEGORIES[_at(semantic.categories, (8.8, 3.5))] == "water_room"
 
 
-def test_two_offices_of_one_category_stay_two_rooms() -> None:
+def test_two_offices_of_one_category_stay_two_rooms(corridor_with_offices: Offices) -> None:
     # Both offices name office: one category, but two rooms, never one spread over the corridor.
-    layout = _layout(second_office=True)
+    layout = _layout(corridor_with_offices(2))
     places = [_place(xy, "corridor") for xy in CORRIDOR_XY]
     places += [_place(OFFICE_XY, "office"), _place((8.8, 2.9), "office")]
     rooms = split_disagreeing_rooms(layout, places)
@@ -150,8 +149,10 @@ def test_two_offices_of_one_category_stay_two_rooms() -> None:
         assert pieces == 1
 
 
-def test_build_semantic_map_is_segment_then_annotate() -> None:
+def test_build_semantic_map_is_segment_then_annotate(corridor_with_offices: Offices) -> None:
     places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "office")]
-    built = build_semantic_map(_grid(), places)
-    assert np.array_equal(built.categories, annotate_layout(_layout(), places).categories)
+    built = build_semantic_map(_grid(corridor_with_offices(1)), places)
+    assert np.array_equal(
+        built.categories, annotate_layout(_layout(corridor_with_offices(1)), places).categories
+    )
     assert int(built.rooms.max()) == 2
