@@ -84,7 +84,7 @@ def segment_rooms(
         dist_m = np.asarray(distance_m, dtype=np.float64)
     cell_area = resolution_m * resolution_m
     seeds = _hierarchical_seeds(dist_m, p, cell_area)
-    labels = watershed(-dist_m, markers=seeds, mask=free, connectivity=2).astype(np.int32)
+    labels = grow_parts(dist_m, free, seeds)
     return _label_leftovers(labels, free, int(round(p.min_segment_area_m2 / cell_area)))
 
 
