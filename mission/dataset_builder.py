@@ -91,6 +91,7 @@ class BuildOptions:
     buildings: int = 12
     floorplans: tuple[Path, ...] = ()
     plan_seeds: int = 1
+    narrow_buildings: int = 0
     width: int = 320
     height: int = 240
     overwrite: bool = False
@@ -104,6 +105,7 @@ class BuildOptions:
             "buildings": self.buildings,
             "floorplans": [str(p) for p in self.floorplans],
             "plan_seeds": self.plan_seeds,
+            "narrow_buildings": self.narrow_buildings,
             "width": self.width,
             "height": self.height,
         }
@@ -133,14 +135,24 @@ def floorplans_in(source: str | Path) -> tuple[Path, ...]:
 
 
 def plan_buildings(
-    seed: int, n_offices: int, floorplans: Sequence[Path], plan_seeds: int = 1
+    seed: int,
+    n_offices: int,
+    floorplans: Sequence[Path],
+    plan_seeds: int = 1,
+    n_narrow: int = 0,
 ) -> list[Building]:
-    """Generated offices `office:1000·seed + k` (k < n_offices) and each floor plan j drawn
+    """Generated offices `office:1000·seed + k` (k < n_offices), narrow ones
+    `office-narrow:1000·seed + n_offices + k` (k < n_narrow), and each floor plan j drawn
     `plan_seeds` times, with seeds 1000·seed + 500 + plan_seeds·j + s (s < plan_seeds): every
     draw furnishes the plan and picks its rooms' categories anew, and two seeds never share a
     generated building or a plan draw."""
     if n_offices < 0 or n_offices >= 500:
         raise DatasetBuildError(f"--buildings {n_offices} must be in 0..499")
+    if n_narrow < 0 or n_offices + n_narrow >= 500:
+        raise DatasetBuildError(
+            f"--narrow-buildings {n_narrow} must be >= 0 and --buildings + --narrow-buildings "
+            f"at most 499 (--buildings {n_offices})"
+        )
     if seed < 0:
         raise DatasetBuildError(f"--seed {seed} must be >= 0")
     if plan_seeds < 1 or plan_seeds * len(floorplans) > 500:
@@ -149,6 +161,9 @@ def plan_buildings(
             f"({len(floorplans)} floor plans)"
         )
     offices = [Building(f"office:{1000 * seed + k}", 0) for k in range(n_offices)]
+    offices += [
+        Building(f"office-narrow:{1000 * seed + n_offices + k}", 0) for k in range(n_narrow)
+    ]
     plans = [
         Building(f"floorplan:{p}", 1000 * seed + 500 + plan_seeds * j + s)
         for j, p in enumerate(floorplans)
@@ -156,7 +171,9 @@ def plan_buildings(
     ]
     buildings = offices + plans
     if not buildings:
-        raise DatasetBuildError("no buildings: give --buildings > 0 or some --floorplans")
+        raise DatasetBuildError(
+            "no buildings: give --buildings or --narrow-buildings > 0 or some --floorplans"
+        )
     return buildings
 
 
@@ -407,6 +424,7 @@ def _prepare_out_dir(options: BuildOptions) -> set[str]:
             if not identity_file.is_file():
                 raise DatasetBuildError(f"--resume: {str(out)!r} has no {_BUILD_FILE}")
             old = json.loads(identity_file.read_text())
+            old.setdefault("narrow_buildings", 0)  # sets built before the option existed
             if old != options.identity():
                 raise DatasetBuildError(
                     f"--resume: {str(out)!r} was built with other options {old}"
@@ -458,7 +476,11 @@ def build_dataset(
     if options.width < 32 or options.height < 24:
         raise DatasetBuildError(f"image size {options.width}x{options.height} is below 32x24")
     buildings = plan_buildings(
-        options.seed, options.buildings, options.floorplans, options.plan_seeds
+        options.seed,
+        options.buildings,
+        options.floorplans,
+        options.plan_seeds,
+        options.narrow_buildings,
     )
     done = _prepare_out_dir(options)
     worlds = [load_building(b) for b in buildings]

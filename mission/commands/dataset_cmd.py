@@ -18,7 +18,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "build",
         help="render N places per category: 8 views, depths, panorama, 360° scan, manifest",
         description="Writes DIR/manifest.jsonl and DIR/places/<id>/ (see perception.classifier."
-        "dataset for the format). Generated buildings are office:1000*SEED+k, so two seeds "
+        "dataset for the format). Generated buildings are office:1000*SEED+k (then the narrow "
+        "ones), so two seeds "
         "never share one; floor plans are furnished with seeds derived from SEED too.",
     )
     b.add_argument("--out", required=True, help="output folder (must be empty or absent)")
@@ -26,6 +27,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     b.add_argument("--seed", type=int, default=0, help="seed of buildings and places (0)")
     b.add_argument("--workers", type=int, default=1, help="render processes (1)")
     b.add_argument("--buildings", type=int, default=12, help="generated office buildings (12)")
+    b.add_argument(
+        "--narrow-buildings",
+        type=int,
+        default=0,
+        help="generated buildings with narrow rooms, offices 2.0-2.8 m wide (0)",
+    )
     b.add_argument(
         "--floorplans",
         default=None,
@@ -62,6 +69,7 @@ def _build(args: argparse.Namespace) -> int:
         buildings=args.buildings,
         floorplans=plans,
         plan_seeds=args.plan_seeds,
+        narrow_buildings=args.narrow_buildings,
         width=args.width,
         height=args.height,
         overwrite=args.overwrite,

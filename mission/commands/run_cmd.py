@@ -33,7 +33,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         action="store_true",
         help="print the effective config (defaults, --config, flags) and exit",
     )
-    run.add_argument("--world", help="default | office:SEED | floorplan:PATH (default: default)")
+    run.add_argument(
+        "--world",
+        help="default | office:SEED | office-narrow:SEED | floorplan:PATH (default: default)",
+    )
     run.add_argument("--seed", type=int, help="seed of the world and the mission (default: 0)")
     run.add_argument("--out", default="out/run", help="output folder")
     run.add_argument(

@@ -10,11 +10,19 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     sim = subparsers.add_parser("sim", help="inspect the embedded simulator's worlds")
     sim_sub = sim.add_subparsers(dest="sim_command", required=True, metavar="SIM_COMMAND")
     show = sim_sub.add_parser("show", help="write world.png and world.json for a world")
-    show.add_argument("--world", default="default", help="default | office:SEED | floorplan:PATH")
+    show.add_argument(
+        "--world",
+        default="default",
+        help="default | office:SEED | office-narrow:SEED | floorplan:PATH",
+    )
     show.add_argument("--out", required=True, help="output folder")
     show.set_defaults(func=_show)
     cap = sim_sub.add_parser("capture", help="write the 8 views of a panorama at one place")
-    cap.add_argument("--world", default="default", help="default | office:SEED | floorplan:PATH")
+    cap.add_argument(
+        "--world",
+        default="default",
+        help="default | office:SEED | office-narrow:SEED | floorplan:PATH",
+    )
     cap.add_argument("--x", type=float, help="position x [m] (default: the start pose)")
     cap.add_argument("--y", type=float, help="position y [m] (default: the start pose)")
     cap.add_argument("--yaw", type=float, help="yaw of the first view [rad] (default: start's)")

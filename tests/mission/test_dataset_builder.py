@@ -106,6 +106,19 @@ def test_plan_seeds_draw_each_plan_several_times_without_overlap() -> None:
             plan_buildings(2, 1, plans, plan_seeds=bad)
 
 
+def test_narrow_buildings_follow_the_ordinary_ones_with_their_own_seeds() -> None:
+    buildings = plan_buildings(4, 2, (Path("a.png"),), n_narrow=3)
+    assert [b.spec for b in buildings[:5]] == [
+        "office:4000", "office:4001",
+        "office-narrow:4002", "office-narrow:4003", "office-narrow:4004",
+    ]  # fmt: skip
+    assert buildings[5].seed == 4500
+    assert [b.spec for b in plan_buildings(1, 0, (), n_narrow=1)] == ["office-narrow:1000"]
+    for bad in (-1, 498):
+        with pytest.raises(DatasetBuildError, match=f"--narrow-buildings {bad} "):
+            plan_buildings(4, 2, (), n_narrow=bad)
+
+
 def test_doorway_places_stand_in_a_door() -> None:
     """A doorway place is within DOORWAY_PLACE_RADIUS_M of a door's centre (plus the half-cell
     jitter), not anywhere in the world's 1 m doorway zone."""
@@ -139,6 +152,7 @@ def test_floorplan_selection(shared_data: Path) -> None:
         (["--per-category", "0"], "--per-category 0 must be > 0"),
         (["--per-category", "1", "--floorplans", "/nonexistent/plans"], "no such folder"),
         (["--per-category", "1", "--workers", "0"], "--workers 0 must be > 0"),
+        (["--per-category", "1", "--narrow-buildings", "-1"], "--narrow-buildings -1 must be"),
     ],
 )
 def test_bad_arguments_give_one_line(

@@ -1,5 +1,7 @@
 """A seeded procedural office building: wings of rooms on both sides of a corridor, and a
 great hall at one end or between two wings, every room opening onto a corridor by a door.
+Its narrow form has the small rooms of older buildings (offices 2.0–2.8 m wide, like
+lab_d_scan's), which a classifier trained on the ordinary form alone names corridor.
 
 All geometry is on the 0.05 m grid. The same seed always gives the same `World`.
 """
@@ -32,6 +34,14 @@ _WIDTH_CELLS = {
     "study_room": (84, 130),
     "water_room": (50, 76),
 }
+# The same in the narrow form: small rooms 2.0–2.8 m wide, labs and seminar rooms 3.0–4.5 m.
+_NARROW_WIDTH_CELLS = {
+    "office": (40, 56),
+    "laboratory": (60, 90),
+    "seminar_room": (70, 100),
+    "study_room": (40, 56),
+    "water_room": (40, 56),
+}
 
 
 @dataclass(frozen=True)
@@ -59,9 +69,10 @@ def _room_mix(rng: np.random.Generator) -> list[str]:
     return [mix[i] for i in order]
 
 
-def generate_office(seed: int) -> World:
+def generate_office(seed: int, narrow: bool = False) -> World:
     """The procedural office building of `seed` (any integer ≥ 0), furnished, with its start
-    pose in a corridor."""
+    pose in a corridor; `narrow` gives it the narrow rooms of `_NARROW_WIDTH_CELLS` (named
+    `office-narrow:SEED`, `office:SEED` otherwise)."""
     if seed < 0:
         raise WorldSpecError(f"office seed {seed} must be >= 0")
     rng = np.random.default_rng(seed)
@@ -75,7 +86,8 @@ def generate_office(seed: int) -> World:
     n_wings = 2 if layout == "hall_middle" else 1
 
     # Split the rooms into wings and the two sides of each wing, balancing their lengths.
-    widths = [_cells(rng, *(_c * CELL_M for _c in _WIDTH_CELLS[c])) for c in rooms_mix]
+    table = _NARROW_WIDTH_CELLS if narrow else _WIDTH_CELLS
+    widths = [_cells(rng, *(_c * CELL_M for _c in table[c])) for c in rooms_mix]
     wings: list[list[list[tuple[str, int]]]] = [[[], []] for _ in range(n_wings)]
     lengths = np.zeros((n_wings, 2), dtype=np.int64)
     for cat, w in zip(rooms_mix, widths, strict=True):
@@ -180,7 +192,7 @@ def generate_office(seed: int) -> World:
     }
     furniture = furnish_world(geometry, walls, room_labels, rooms, doors, rng, room_rects, openings)
     world = World(
-        name=f"office:{seed}",
+        name=f"office-narrow:{seed}" if narrow else f"office:{seed}",
         geometry=geometry,
         walls=walls,
         room_labels=room_labels,

@@ -1,11 +1,12 @@
-"""World specs of the command line: `default`, `office:SEED` and `floorplan:PATH`."""
+"""World specs of the command line: `default`, `office:SEED`, `office-narrow:SEED` and
+`floorplan:PATH`."""
 
 from __future__ import annotations
 
 from mission.backends.sim.errors import WorldSpecError
 from mission.backends.sim.world import World
 
-WORLD_SPECS = "default | office:SEED | floorplan:PATH"
+WORLD_SPECS = "default | office:SEED | office-narrow:SEED | floorplan:PATH"
 """The accepted forms, for help texts and error messages."""
 
 
@@ -13,8 +14,9 @@ def load_world(spec: str, seed: int = 0) -> World:
     """The world a spec names.
 
     `default` is the procedural office of `generator.DEFAULT_SEED`; `office:SEED` the one of
-    SEED; `floorplan:PATH` the real plan PATH with its `_gt_segmentation` file beside it,
-    categories and furniture drawn with `seed`. Raises WorldSpecError naming a bad spec.
+    SEED, `office-narrow:SEED` its form with narrow rooms; `floorplan:PATH` the real plan PATH
+    with its `_gt_segmentation` file beside it, categories and furniture drawn with `seed`.
+    Raises WorldSpecError naming a bad spec.
     """
     text = spec.strip()
     kind, sep, value = text.partition(":")
@@ -24,14 +26,14 @@ def load_world(spec: str, seed: int = 0) -> World:
         world = generate_office(DEFAULT_SEED)
         world.name = "default"
         return world
-    if sep and kind == "office":
+    if sep and kind in ("office", "office-narrow"):
         try:
             office_seed = int(value)
         except ValueError:
             raise WorldSpecError(f"world spec {spec!r}: seed {value!r} is not an integer") from None
         from mission.backends.sim.generator import generate_office
 
-        return generate_office(office_seed)
+        return generate_office(office_seed, narrow=kind == "office-narrow")
     if sep and kind == "floorplan" and value:
         from mission.backends.sim.floorplan import build_floorplan
 

@@ -79,3 +79,30 @@ def test_start_yaw_is_finite_and_negative_seed_is_refused() -> None:
     assert math.isfinite(generate_office(1).start.yaw_rad)
     with pytest.raises(WorldSpecError, match="-3"):
         generate_office(-3)
+
+
+@pytest.mark.parametrize("seed", (0, 7))
+def test_narrow_form_has_narrow_small_rooms_and_stays_a_whole_building(seed: int) -> None:
+    ordinary, narrow = generate_office(seed), generate_office(seed, narrow=True)
+    assert narrow.name == f"office-narrow:{seed}" and ordinary.name == f"office:{seed}"
+    assert sorted(r.category for r in narrow.rooms) == sorted(r.category for r in ordinary.rooms)
+
+    def widths_m(world: World) -> list[float]:
+        """Extent along the corridor (x) of every office but the last of its row, which
+        takes the row's slack."""
+        out = []
+        for room in world.rooms:
+            if room.category != "office":
+                continue
+            cols = np.nonzero((world.room_labels == room.id).any(axis=0))[0]
+            out.append((cols.max() - cols.min() + 1) * CELL_M)
+        return sorted(out)
+
+    assert max(widths_m(ordinary)[:2]) >= 3.0  # the ordinary form's offices are 3.2-4.8 m
+    small = [w for w in widths_m(narrow) if w <= 2.8 + 1e-9]
+    assert len(small) >= 3 and min(small) >= 2.0 - 2 * CELL_M  # walls take a cell or two
+    reach = narrow.reachable_free
+    for room in narrow.rooms:
+        cells = narrow.room_labels == room.id
+        assert (reach & cells).sum() >= 0.3 * cells.sum(), room
+    assert narrow.category_at(narrow.start.x_m, narrow.start.y_m) == "corridor"

@@ -1,4 +1,4 @@
-"""World specs: default, office:SEED, floorplan:PATH, and unknown specs."""
+"""World specs: default, office:SEED, office-narrow:SEED, floorplan:PATH, and unknown specs."""
 
 from __future__ import annotations
 
@@ -21,12 +21,15 @@ def test_default_is_the_fixed_seed() -> None:
 
 def test_office_and_floorplan_specs(shared_data: Path) -> None:
     assert load_world("office:4").seed == 4
+    narrow = load_world("office-narrow:4")
+    assert narrow.name == "office-narrow:4" and narrow.seed == 4
+    assert narrow.walls.shape != load_world("office:4").walls.shape
     plan = shared_data / "floorplans" / "Freiburg52_scan.png"
     world = load_world(f"floorplan:{plan}", seed=2)
     assert world.name == "floorplan:Freiburg52_scan" and world.seed == 2
 
 
-@pytest.mark.parametrize("spec", ["castle", "office:x", "floorplan:", "office"])
+@pytest.mark.parametrize("spec", ["castle", "office:x", "floorplan:", "office", "office-narrow:x2"])
 def test_unknown_specs_are_refused_naming_them(spec: str) -> None:
     with pytest.raises(WorldSpecError) as err:
         load_world(spec)
