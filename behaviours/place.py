@@ -14,7 +14,7 @@ from behaviours import keys
 from behaviours.ports import ObservedPlace, PlaceClassifierPort
 from behaviours.robot_behaviour import RecordingBehaviour, needs
 from mapping.semantic import PlaceObservation
-from mapping.semantic_map import annotate_layout, segment_layout
+from mapping.semantic_map import SemanticMapParams, annotate_layout, segment_layout
 from perception.errors import PerceptionError
 from perception.stitching import stitch_views
 
@@ -91,11 +91,15 @@ class SegmentRooms(py_trees.behaviour.Behaviour):
     that it runs while the place is stitched and classified.
 
     Blackboard: reads MAP_OCCUPANCY; writes PLACE_ROOMS (a Future of the RoomLayout of a
-    copy of the grid as it is now). SUCCESS. Instant; the thread starts in setup().
+    copy of the grid as it is now, segmented and later annotated with `params`). SUCCESS.
+    Instant; the thread starts in setup().
     """
 
-    def __init__(self, name: str = "Segment rooms") -> None:
+    def __init__(
+        self, params: SemanticMapParams | None = None, name: str = "Segment rooms"
+    ) -> None:
         super().__init__(name)
+        self.params = params or SemanticMapParams()
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.MAP_OCCUPANCY, access=Access.READ)
         self.bb.register_key(key=keys.PLACE_ROOMS, access=Access.WRITE)
@@ -109,7 +113,7 @@ class SegmentRooms(py_trees.behaviour.Behaviour):
         if self._worker is None:
             raise RuntimeError(f"behaviour {self.name!r} was ticked before setup()")
         grid = self.bb.get(keys.MAP_OCCUPANCY).copy()  # sensing goes on updating the original
-        self.bb.set(keys.PLACE_ROOMS, self._worker.submit(segment_layout, grid))
+        self.bb.set(keys.PLACE_ROOMS, self._worker.submit(segment_layout, grid, self.params))
         self.feedback_message = f"segmenting {grid.geometry.width}x{grid.geometry.height} cells"
         return Status.SUCCESS
 

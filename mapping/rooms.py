@@ -56,6 +56,13 @@ class RoomSegmentationParams:
             )
         if self.threshold_step_m <= 0.0:
             raise MappingError(f"threshold_step_m {self.threshold_step_m} must be > 0")
+        if not 0.0 <= self.min_room_area_m2 < self.max_room_area_m2:
+            raise MappingError(
+                f"room area range [{self.min_room_area_m2}, {self.max_room_area_m2}] m² is empty"
+            )
+        for name in ("split_min_core_m2", "max_clutter_area_m2", "min_segment_area_m2"):
+            if getattr(self, name) < 0.0:
+                raise MappingError(f"{name} {getattr(self, name)} must be >= 0")
 
 
 def segment_rooms(

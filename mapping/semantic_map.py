@@ -6,11 +6,12 @@ Rebuilt from scratch after each place (the rooms change as the map grows); pure.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
 
+from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 from mapping.occupancy import OccupancyGrid
 from mapping.rooms import (
@@ -32,20 +33,40 @@ from mapping.semantic import (
     room_of_point,
 )
 
-DOORWAY_RADIUS_M = 1.0
-"""A doorway is the zone within about 1 m of a door opening, on either side."""
-DOOR_MAX_WIDTH_M = 2.5
-"""The longest border between two rooms that is a door [m]. The shared plans' doors are
-0.8–1.2 m wide, their labs' open cubicle fronts 2.0–2.6 m; a longer border is where the
-segmentation cut a hall or a corridor through open space."""
-SAME_CATEGORY_DOOR_MAX_WIDTH_M = 1.2
-"""The longest border between two rooms painted the same category that is a door [m]: the
-widest ordinary door (the plans' and the generated buildings' are 0.8–1.2 m). Wider, it is
-where the segmentation cut one room in two."""
-SPLIT_MIN_CORE_M2 = 0.35
-"""A room whose places disagree is segmented again with this core area [m²] (the rooms'
-min_room_area_m2) instead of split_min_core_m2's 1.75 m²: an office that the coarse hierarchy
-kept with its corridor (its core too small beside furniture) comes apart at its door."""
+
+@dataclass(frozen=True)
+class SemanticMapParams:
+    """How the semantic map cuts rooms and paints doorways; lengths in metres, areas in m².
+
+    rooms: the segmentation of the grid's free space (`segment_rooms`).
+    doorway_radius_m: a doorway is the zone within this distance of a door, on either side.
+    door_max_width_m: the longest border between two rooms that is a door. The shared plans'
+    doors are 0.8–1.2 m wide, their labs' open cubicle fronts 2.0–2.6 m; a longer border is
+    where the segmentation cut a hall or a corridor through open space.
+    same_category_door_max_width_m: the same between two rooms painted one category: the
+    widest ordinary door (the plans' and the generated buildings' are 0.8–1.2 m). Wider, it
+    is where the segmentation cut one room in two.
+    split_min_core_m2: a room whose places disagree is segmented again with this core area
+    instead of `rooms.split_min_core_m2`: an office that the coarse hierarchy kept with its
+    corridor (its core too small beside furniture) comes apart at its door.
+    """
+
+    rooms: RoomSegmentationParams = field(default_factory=RoomSegmentationParams)
+    doorway_radius_m: float = 1.0
+    door_max_width_m: float = 2.5
+    same_category_door_max_width_m: float = 1.2
+    split_min_core_m2: float = 0.35
+
+    def __post_init__(self) -> None:
+        for name in (
+            "doorway_radius_m",
+            "door_max_width_m",
+            "same_category_door_max_width_m",
+            "split_min_core_m2",
+        ):
+            value = getattr(self, name)
+            if not value > 0.0:
+                raise MappingError(f"{name} {value} must be > 0")
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,24 +86,23 @@ class SemanticMap:
 class RoomLayout:
     """The rooms of a grid before any place is fused in: rooms (H, W) int32 ids on
     `geometry` (0 = none), distance_m (H, W) float64, the `room_distance_m` map the rooms
-    were segmented on [m], and the params they were segmented with."""
+    were segmented on [m], and the params they were segmented with (and are annotated
+    with)."""
 
     geometry: GridGeometry
     rooms: np.ndarray
     distance_m: np.ndarray
-    params: RoomSegmentationParams
+    params: SemanticMapParams
 
 
-def segment_layout(
-    grid: OccupancyGrid, rooms_params: RoomSegmentationParams | None = None
-) -> RoomLayout:
+def segment_layout(grid: OccupancyGrid, params: SemanticMapParams | None = None) -> RoomLayout:
     """Segment the grid's free space into rooms (the costly half of the semantic map; it
     does not depend on the places)."""
     geometry = grid.geometry
-    params = rooms_params or RoomSegmentationParams()
+    params = params or SemanticMapParams()
     free = grid.free_mask()
-    distance_m = room_distance_m(free, geometry.resolution_m, params)
-    rooms = segment_rooms(free, geometry.resolution_m, params, distance_m)
+    distance_m = room_distance_m(free, geometry.resolution_m, params.rooms)
+    rooms = segment_rooms(free, geometry.resolution_m, params.rooms, distance_m)
     return RoomLayout(geometry, rooms, distance_m, params)
 
 
@@ -91,16 +111,18 @@ def annotate_layout(
 ) -> SemanticMap:
     """Split the rooms of `layout` whose places disagree (`split_disagreeing_rooms`), fuse the
     places' beliefs per room, paint each room with its belief and the doorway zones at its
-    doors (DOOR_MAX_WIDTH_M; SAME_CATEGORY_DOOR_MAX_WIDTH_M between rooms of one category)."""
+    doors (`layout.params`: door_max_width_m; same_category_door_max_width_m between rooms of
+    one category)."""
+    p = layout.params
     rooms = split_disagreeing_rooms(layout, observations)
     beliefs = fuse_rooms(rooms, layout.geometry, list(observations))
     doorways = doorway_zones(
         rooms,
-        DOORWAY_RADIUS_M,
+        p.doorway_radius_m,
         layout.geometry.resolution_m,
-        DOOR_MAX_WIDTH_M,
+        p.door_max_width_m,
         {rid: room_label(b) for rid, b in beliefs.items()},
-        SAME_CATEGORY_DOOR_MAX_WIDTH_M,
+        p.same_category_door_max_width_m,
     )
     categories = paint_categories(rooms, beliefs, doorways)
     return SemanticMap(layout.geometry, rooms, beliefs, categories, doorways, tuple(observations))
@@ -110,11 +132,11 @@ def split_disagreeing_rooms(
     layout: RoomLayout, observations: tuple[PlaceObservation, ...] | list[PlaceObservation]
 ) -> np.ndarray:
     """(H, W) int32 room ids: `layout.rooms`, except that a room whose places disagree is
-    split into the parts of a finer segmentation (`split_room` with SPLIT_MIN_CORE_M2), when
-    those parts' fused places name different categories. The parts that name one category
-    are grown back over the room's cells with no place (so each border settles in the
-    doorway between them), and each connected piece of the result is a room; the first keeps
-    the room's id. Returns `layout.rooms` itself when no room splits.
+    split into the parts of a finer segmentation (`split_room` with the params'
+    split_min_core_m2), when those parts' fused places name different categories. The parts
+    that name one category are grown back over the room's cells with no place (so each
+    border settles in the doorway between them), and each connected piece of the result is a
+    room; the first keeps the room's id. Returns `layout.rooms` itself when no room splits.
 
     Only places with a say in a room's category vote (`has_room_vote`: a place all but sure
     of doorway adds the same to every room category). If every voting place of a room names
@@ -137,7 +159,11 @@ def split_disagreeing_rooms(
         cells = layout.rooms[box] == rid
         parts = np.zeros(layout.rooms.shape, dtype=np.int32)
         parts[box] = split_room(
-            layout.distance_m[box], cells, geometry.resolution_m, SPLIT_MIN_CORE_M2, layout.params
+            layout.distance_m[box],
+            cells,
+            geometry.resolution_m,
+            layout.params.split_min_core_m2,
+            layout.params.rooms,
         )
         if parts.max() < 2:
             continue
@@ -167,7 +193,7 @@ def split_disagreeing_rooms(
 def build_semantic_map(
     grid: OccupancyGrid,
     observations: tuple[PlaceObservation, ...] | list[PlaceObservation],
-    rooms_params: RoomSegmentationParams | None = None,
+    params: SemanticMapParams | None = None,
 ) -> SemanticMap:
     """Segment the grid's free space into rooms and paint each with its places' belief."""
-    return annotate_layout(segment_layout(grid, rooms_params), observations)
+    return annotate_layout(segment_layout(grid, params), observations)

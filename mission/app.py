@@ -104,7 +104,7 @@ def run_sim_mission(
             backend.robot.path_length_m = state.path_length_m
             backend.robot.collision_count = state.collisions
             writer = py_trees.blackboard.Client(name="resume")
-            for key, value in blackboard_values(state).items():
+            for key, value in blackboard_values(state, mission.params.semantic_map).items():
                 writer.register_key(key=key, access=py_trees.common.Access.WRITE)
                 writer.set(key, value)
             log.info("resumed after place %d at t = %.1f s", state.places - 1, state.time_s)

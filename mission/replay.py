@@ -258,6 +258,7 @@ class Replay:
         self.resolution_m = defaults.resolution_m
         self.occupancy: OccupancyParams = defaults.occupancy
         self.stitch_mode = defaults.stitch_mode
+        self.semantic_params = defaults.semantic_map
         self.grid: OccupancyGrid | None = None
         self.semantic: SemanticMap | None = None
         self.scan_geometry: dict[str, float] | None = None
@@ -519,7 +520,7 @@ class Replay:
         probabilities = np.asarray(result.probabilities, dtype=np.float64)
         before = self.semantic.observations if self.semantic is not None else ()
         observation = PlaceObservation(pose, probabilities)
-        self.semantic = build_semantic_map(self.grid, (*before, observation))
+        self.semantic = build_semantic_map(self.grid, (*before, observation), self.semantic_params)
         place = ObservedPlace(
             index=index,
             pose=pose,

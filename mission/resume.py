@@ -19,7 +19,7 @@ from mapping.frontiers import Blacklist, BlacklistEntry
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.occupancy import OccupancyGrid, OccupancyParams
 from mapping.semantic import PlaceObservation
-from mapping.semantic_map import build_semantic_map
+from mapping.semantic_map import SemanticMapParams, build_semantic_map
 from mission.errors import UsageError
 
 STATE_FILE = "state.npz"
@@ -126,11 +126,14 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
         raise UsageError(f"--resume {str(out_dir)!r}: {STATE_FILE} is unreadable: {err}") from err
 
 
-def blackboard_values(state: MissionState) -> dict[str, Any]:
-    """The blackboard entries that put a fresh tree where the saved mission was."""
+def blackboard_values(
+    state: MissionState, semantic_params: SemanticMapParams | None = None
+) -> dict[str, Any]:
+    """The blackboard entries that put a fresh tree where the saved mission was (its semantic
+    map rebuilt with `semantic_params`)."""
     return {
         keys.MAP_OCCUPANCY: state.grid,
-        keys.MAP_SEMANTIC: build_semantic_map(state.grid, state.observations),
+        keys.MAP_SEMANTIC: build_semantic_map(state.grid, state.observations, semantic_params),
         keys.ROBOT_PATH: list(state.path),
         keys.MISSION_START: state.start,
         keys.EXPLORE_BLACKLIST: state.blacklist,

@@ -37,6 +37,7 @@ from behaviours.sense import IntegrateDepth, UpdatePose
 from mapping.costmap import CostmapParams
 from mapping.exploration import ExplorationParams
 from mapping.occupancy import OccupancyParams
+from mapping.semantic_map import SemanticMapParams
 from motion.path_follower import FollowerParams
 from motion.rotation import RotationParams
 from motion.safety import SafetyParams
@@ -94,6 +95,7 @@ class TreeParams:
     settle_s: float = 0.2
     reselect_after_s: float = 5.0
     stitch_mode: str = "orb"
+    semantic_map: SemanticMapParams = field(default_factory=SemanticMapParams)
 
     def __post_init__(self) -> None:
         # What the planner opens along the trail must be what the squeezing follower drives.
@@ -114,7 +116,7 @@ def create_observe_place(params: TreeParams, name: str) -> py_trees.behaviour.Be
         memory=True,
         children=[
             CaptureViews(rotation=params.rotation, settle_s=params.settle_s),
-            SegmentRooms(),
+            SegmentRooms(params.semantic_map),
             StitchPanorama(mode=params.stitch_mode),
             ClassifyPlace(),
             AnnotateMap(),

@@ -22,7 +22,7 @@ from behaviours.place import (
 from behaviours.ports import ObservedPlace
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.occupancy import OccupancyGrid
-from mapping.semantic_map import segment_layout
+from mapping.semantic_map import SemanticMapParams, segment_layout
 from perception.categories import CATEGORIES
 from perception.cylindrical import view_from_strip
 from perception.errors import ClassifierError
@@ -153,3 +153,13 @@ def test_segment_rooms_needs_setup() -> None:
     segment = SegmentRooms()
     with pytest.raises(RuntimeError, match="ticked before setup"):
         segment.tick_once()
+
+
+def test_rooms_are_segmented_with_the_tree_s_params() -> None:
+    _board()
+    params = SemanticMapParams(doorway_radius_m=0.4)
+    segment = SegmentRooms(params)
+    segment.setup()
+    segment.tick_once()
+    layout = segment.bb.get(keys.PLACE_ROOMS).result(timeout=30.0)
+    assert layout.params is params

@@ -10,12 +10,14 @@ import pytest
 from scipy import ndimage
 
 from mapping import semantic_map
+from mapping.errors import MappingError
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.map_files import MapFile
 from mapping.occupancy import OccupancyGrid
 from mapping.semantic import PlaceObservation
 from mapping.semantic_map import (
     RoomLayout,
+    SemanticMapParams,
     annotate_layout,
     build_semantic_map,
     segment_layout,
@@ -156,3 +158,36 @@ def test_build_semantic_map_is_segment_then_annotate(corridor_with_offices: Offi
         built.categories, annotate_layout(_layout(corridor_with_offices(1)), places).categories
     )
     assert int(built.rooms.max()) == 2
+
+
+def test_the_params_set_the_doorway_zone_and_the_widest_door(
+    corridor_with_offices: Offices,
+) -> None:
+    free = corridor_with_offices(1)
+    places = [_place(xy, "corridor") for xy in CORRIDOR_XY] + [_place(OFFICE_XY, "office")]
+    default = annotate_layout(_layout(free), places)
+    narrow = annotate_layout(
+        segment_layout(_grid(free), SemanticMapParams(doorway_radius_m=0.5)), places
+    )
+    assert 0 < narrow.doorways.sum() < 0.5 * default.doorways.sum()
+    assert not narrow.doorways[_row_col((5.8, 2.8))] and default.doorways[_row_col((5.8, 2.8))]
+    # the office's door is 1 m wide: a widest door of 0.5 m paints no doorway at all
+    shut = annotate_layout(
+        segment_layout(_grid(free), SemanticMapParams(door_max_width_m=0.5)), places
+    )
+    assert not shut.doorways.any()
+    assert CATEGORIES[_at(shut.categories, (5.8, 3.5))] == "office"
+
+
+def _row_col(xy: tuple[float, float]) -> tuple[int, int]:
+    row, col = (int(v) for v in GEO.world_to_cell(*xy))
+    return row, col
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("doorway_radius_m", 0.0), ("door_max_width_m", -1.0), ("split_min_core_m2", 0.0)],
+)
+def test_bad_params_are_refused_naming_them(field: str, value: float) -> None:
+    with pytest.raises(MappingError, match=f"{field} {value}"):
+        SemanticMapParams(**{field: value})

@@ -185,6 +185,12 @@ def test_the_config_is_written_atomically(tmp_path: Path) -> None:
             "0.15",
         ),
         ("safety: {contact_m: 0.22}\n", "safety.contact_m", "0.22"),
+        ("semantic_map: {door_max_width_m: 0}\n", "semantic_map.door_max_width_m", "0"),
+        (
+            "semantic_map: {rooms: {min_room_area_m2: 500}}\n",
+            "semantic_map.rooms.min_room_area_m2",
+            "500",
+        ),
     ],
 )
 def test_a_bad_entry_is_one_line_naming_file_key_and_value(
