@@ -19,8 +19,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="render N places per category: 8 views, depths, panorama, 360° scan, manifest",
         description="Writes DIR/manifest.jsonl and DIR/places/<id>/ (see perception.classifier."
         "dataset for the format). Generated buildings are office:1000*SEED+k (then the narrow "
-        "ones), so two seeds "
-        "never share one; floor plans are furnished with seeds derived from SEED too.",
+        "ones), so two seeds never share one; floor plans are furnished with seeds derived "
+        "from SEED too.",
     )
     b.add_argument("--out", required=True, help="output folder (must be empty or absent)")
     b.add_argument("--per-category", type=int, required=True, help="places per category")
