@@ -58,15 +58,15 @@ class SemanticMapParams:
     split_min_core_m2: float = 0.35
 
     def __post_init__(self) -> None:
-        for name in (
-            "doorway_radius_m",
-            "door_max_width_m",
-            "same_category_door_max_width_m",
-            "split_min_core_m2",
-        ):
+        for name in ("doorway_radius_m", "door_max_width_m", "same_category_door_max_width_m"):
             value = getattr(self, name)
             if not value > 0.0:
                 raise MappingError(f"{name} {value} must be > 0")
+        if not 0.0 <= self.split_min_core_m2 <= self.rooms.split_min_core_m2:
+            raise MappingError(
+                f"split_min_core_m2 {self.split_min_core_m2} must be in 0..rooms.split_min_core_m2 "
+                f"({self.rooms.split_min_core_m2}): the second segmentation is the finer one"
+            )
 
 
 @dataclass(frozen=True, eq=False)

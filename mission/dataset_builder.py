@@ -60,7 +60,8 @@ class Building:
 
     @property
     def name(self) -> str:
-        """Short name for the manifest: `office:SEED` or the plan's file stem with its seed."""
+        """Short name for the manifest: `office:SEED`, `office-narrow:SEED` or the plan's file
+        stem with its seed."""
         kind, _, value = self.spec.partition(":")
         if kind == "floorplan":
             return f"{Path(value).stem}:{self.seed}"
@@ -423,7 +424,14 @@ def _prepare_out_dir(options: BuildOptions) -> set[str]:
         if options.resume:
             if not identity_file.is_file():
                 raise DatasetBuildError(f"--resume: {str(out)!r} has no {_BUILD_FILE}")
-            old = json.loads(identity_file.read_text())
+            try:
+                old = json.loads(identity_file.read_text())
+            except (OSError, ValueError) as err:
+                raise DatasetBuildError(
+                    f"--resume: {str(identity_file)!r} is unreadable: {err}"
+                ) from err
+            if not isinstance(old, dict):
+                raise DatasetBuildError(f"--resume: {str(identity_file)!r} is not a JSON object")
             old.setdefault("narrow_buildings", 0)  # sets built before the option existed
             if old != options.identity():
                 raise DatasetBuildError(

@@ -273,7 +273,7 @@ class Recorders:
 def mission_info(params: Any, world: str, seed: int, dt_s: float) -> dict[str, Any]:
     """The mission event of a simulated run from its TreeParams: the grid's resolution and
     inverse sensor model (what replay needs to rebuild the grid), the laser band, the
-    stitching mode, the world and seed."""
+    stitching mode, the semantic map's params, the world and seed."""
     return {
         "source": "semantic-explorer sim",
         "world": world,
@@ -283,6 +283,7 @@ def mission_info(params: Any, world: str, seed: int, dt_s: float) -> dict[str, A
         "occupancy": dataclasses.asdict(params.occupancy),
         "laser_band_m": list(params.laser_band_m),
         "stitch_mode": params.stitch_mode,
+        "semantic_map": dataclasses.asdict(params.semantic_map),
     }
 
 

@@ -38,8 +38,9 @@ from behaviours.ports import ObservedPlace, PlaceClassifierPort
 from mapping.errors import MappingError
 from mapping.geometry import Pose2D, wrap_angle
 from mapping.occupancy import OccupancyGrid, OccupancyParams
+from mapping.rooms import RoomSegmentationParams
 from mapping.semantic import PlaceObservation
-from mapping.semantic_map import SemanticMap, build_semantic_map
+from mapping.semantic_map import SemanticMap, SemanticMapParams, build_semantic_map
 from mission.backends.ros2 import conversions as conv
 from mission.bags.reader import (
     INCOMPLETE_PLACE,
@@ -338,11 +339,13 @@ class Replay:
             if not (math.isfinite(resolution_m) and resolution_m > 0.0):
                 raise ValueError(f"resolution_m {resolution_m} must be > 0")
             occupancy = OccupancyParams(**doc["occupancy"]) if "occupancy" in doc else None
+            semantic = semantic_params(doc["semantic_map"]) if "semantic_map" in doc else None
         except (TypeError, ValueError, MappingError) as err:  # keep the defaults
             self.problems.add(INVALID, self.topics.mission, f"mission event: {err}")
             return
         self.resolution_m = resolution_m
         self.occupancy = occupancy or self.occupancy
+        self.semantic_params = semantic or self.semantic_params
         self.stitch_mode = str(doc.get("stitch_mode", self.stitch_mode))
 
     def _scan_geometry_event(self, doc: dict[str, Any]) -> None:
@@ -635,3 +638,13 @@ class ReplayResult:
     grid: OccupancyGrid | None
     semantic: SemanticMap | None
     place_log_odds: np.ndarray | None
+
+
+def semantic_params(value: Any) -> SemanticMapParams:
+    """The SemanticMapParams of a mission event's `semantic_map` entry (a dict with a nested
+    `rooms` dict); raises TypeError or MappingError on a wrong entry."""
+    if not isinstance(value, dict) or not isinstance(value.get("rooms", {}), dict):
+        raise TypeError(f"semantic_map {value!r} is not a mapping")
+    values = dict(value)
+    rooms = RoomSegmentationParams(**values.pop("rooms", {}))
+    return SemanticMapParams(rooms=rooms, **values)

@@ -155,7 +155,7 @@ def test_segment_rooms_needs_setup() -> None:
         segment.tick_once()
 
 
-def test_rooms_are_segmented_with_the_tree_s_params() -> None:
+def test_rooms_are_segmented_with_the_behaviour_s_params() -> None:
     _board()
     params = SemanticMapParams(doorway_radius_m=0.4)
     segment = SegmentRooms(params)

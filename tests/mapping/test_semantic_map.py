@@ -186,7 +186,12 @@ def _row_col(xy: tuple[float, float]) -> tuple[int, int]:
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("doorway_radius_m", 0.0), ("door_max_width_m", -1.0), ("split_min_core_m2", 0.0)],
+    [
+        ("doorway_radius_m", 0.0),
+        ("door_max_width_m", -1.0),
+        ("split_min_core_m2", -0.1),
+        ("split_min_core_m2", 5.0),
+    ],
 )
 def test_bad_params_are_refused_naming_them(field: str, value: float) -> None:
     with pytest.raises(MappingError, match=f"{field} {value}"):

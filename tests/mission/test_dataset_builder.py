@@ -72,6 +72,10 @@ def test_same_set_with_two_workers_and_after_resume(tmp_path: Path) -> None:
     lines = (out / "manifest.jsonl").read_text().splitlines()
     kept = [line for line in lines if '"doorway_0000"' not in line]
     (out / "manifest.jsonl").write_text("\n".join(kept) + '\n{"place_id": "cut')
+    # and written before --narrow-buildings existed
+    identity = json.loads((out / "build.json").read_text())
+    assert identity.pop("narrow_buildings") == 0
+    (out / "build.json").write_text(json.dumps(identity))
     assert main(["dataset", "build", "--out", str(out), "--resume", *TINY_ARGS]) == 0
     assert (out / "manifest.jsonl").read_bytes() == (data / "manifest.jsonl").read_bytes()
     assert len(load_manifest(out)) == 16
@@ -162,6 +166,18 @@ def test_bad_arguments_give_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert rc != 0
     assert message in err[-1] and err[-1].startswith("semantic-explorer: error:")
+
+
+@pytest.mark.parametrize("text", ["[1, 2]", "{not json"])
+def test_a_broken_build_file_is_one_line_on_resume(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str
+) -> None:
+    (tmp_path / "build.json").write_text(text)
+    rc = main(["dataset", "build", "--out", str(tmp_path), "--per-category", "1", "--resume"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc != 0 and err[-1].startswith("semantic-explorer: error: --resume: "), err
+    assert "build.json" in err[-1]
+    assert (tmp_path / "build.json").read_text() == text
 
 
 def test_existing_folder_is_not_overwritten_silently(

@@ -4,6 +4,7 @@ the places of its turns in place."""
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 from mapping.geometry import Odometry, Pose2D
+from mapping.semantic_map import SemanticMapParams
 from mission.backends.ros2 import conversions as conv
 from mission.bags import BagError, BagTopics, BagWriter
 from mission.bags.reader import (
@@ -24,9 +26,11 @@ from mission.bags.reader import (
 )
 from mission.cli import main
 from mission.errors import UsageError
-from mission.replay import load_topics, replay_bag
+from mission.recording import mission_info
+from mission.replay import load_topics, replay_bag, semantic_params
 from perception.categories import CATEGORIES
 from perception.sensors import CameraIntrinsics, CameraMount, LaserScan, RgbdFrame
+from trees.exploration import TreeParams
 
 
 class FakeClassifier:
@@ -211,3 +215,22 @@ def test_contact_events_mark_the_replayed_grid_and_a_bad_one_is_one_line(tmp_pat
     assert grid.occupied_mask()[cells[:, 0], cells[:, 1]].all()
     beside = grid.geometry.world_to_cell(2.5, 1.8)
     assert grid.free_mask()[beside[0], beside[1]]  # the scans cleared the room around them
+
+
+def test_the_semantic_map_params_travel_in_the_mission_event(tmp_path: Path) -> None:
+    params = TreeParams(semantic_map=SemanticMapParams(doorway_radius_m=0.4))
+    info = mission_info(params, "default", 0, 0.2)
+    assert semantic_params(json.loads(json.dumps(info["semantic_map"]))) == params.semantic_map
+    t = BagTopics()
+    with BagWriter(tmp_path / "bad") as bag:
+        bag.write_json(t.mission, {"resolution_m": 0.05, "semantic_map": {"rooms": 3}}, 0.05)
+        bag.write_json(t.mission, {"semantic_map": {"doorway_radius_m": -1.0}}, 0.06)
+        for k in range(5):
+            stamp = 0.1 * (k + 1)
+            _write_tf(bag, _pose(k), stamp)
+            bag.write_scan(_room_scan(_pose(k), stamp))
+    report = replay_bag(tmp_path / "bad", tmp_path / "out", classifier=FakeClassifier()).report
+    text = " ".join(report["problem_lines"])
+    assert report["problems"][INVALID] == 2, report["problem_lines"]
+    assert "semantic_map {'rooms': 3}" in text, text
+    assert "doorway_radius_m -1.0" in text

@@ -6,7 +6,9 @@ import py_trees
 from py_trees.behaviours import StatusQueue, Success
 from py_trees.common import Status
 
-from trees.exploration import compose_mission, create_exploration_tree
+from behaviours.place import SegmentRooms
+from mapping.semantic_map import SemanticMapParams
+from trees.exploration import TreeParams, compose_mission, create_exploration_tree
 
 R, S, F = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
@@ -84,3 +86,10 @@ def test_the_real_tree_has_the_design_cards_leaves_in_order_and_renders() -> Non
     assert "Explore one place" in text and "Recover" in text and "Finish" in text
     dot = py_trees.display.dot_tree(root)
     assert "Select frontier" in dot.to_string()
+
+
+def test_the_tree_segments_rooms_with_its_semantic_map_params() -> None:
+    params = SemanticMapParams(doorway_radius_m=0.4)
+    root = create_exploration_tree(TreeParams(semantic_map=params))
+    segmenters = [b for b in root.iterate() if isinstance(b, SegmentRooms)]
+    assert segmenters and all(b.params is params for b in segmenters)

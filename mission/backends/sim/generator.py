@@ -34,7 +34,8 @@ _WIDTH_CELLS = {
     "study_room": (84, 130),
     "water_room": (50, 76),
 }
-# The same in the narrow form: small rooms 2.0–2.8 m wide, labs and seminar rooms 3.0–4.5 m.
+# The same in the narrow form: small rooms 2.0–2.8 m wide, labs 3.0–4.5 m, seminar rooms
+# 3.5–5.0 m.
 _NARROW_WIDTH_CELLS = {
     "office": (40, 56),
     "laboratory": (60, 90),

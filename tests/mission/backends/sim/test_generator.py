@@ -88,8 +88,8 @@ def test_narrow_form_has_narrow_small_rooms_and_stays_a_whole_building(seed: int
     assert sorted(r.category for r in narrow.rooms) == sorted(r.category for r in ordinary.rooms)
 
     def widths_m(world: World) -> list[float]:
-        """Extent along the corridor (x) of every office but the last of its row, which
-        takes the row's slack."""
+        """Extent along the corridor (x) of every office, sorted (the last room of a row also
+        takes the row's slack, so a few are wider)."""
         out = []
         for room in world.rooms:
             if room.category != "office":
