@@ -189,7 +189,9 @@ def _convert(value: Any, hint: Any, source: str, key: str) -> Any:
 
 def _apply(instance: Any, values: Any, source: str, prefix: str) -> Any:
     """`instance` (a frozen dataclass) with `values` (a mapping from the YAML) over it; nested
-    dataclasses recurse. Every key is checked, then each value alone, then all together."""
+    dataclasses recurse. Every key is checked, then all values together; when they are refused
+    together, a value refused alone is named alone (values that only make sense together, such
+    as a new range, pass)."""
     if not isinstance(values, Mapping):
         raise _fail(source, prefix, values, "expected a mapping of keys to values")
     hints = typing.get_type_hints(type(instance))
@@ -207,14 +209,19 @@ def _apply(instance: Any, values: Any, source: str, prefix: str) -> Any:
         check = _CHECKS.get(key)
         if check is not None and not check[0](converted):
             raise _fail(source, key, value, check[1])
-        try:
-            dataclasses.replace(instance, **{name: converted})
-        except Exception as err:  # the dataclass's own __post_init__ refuses it
-            raise _fail(source, key, value, str(err).splitlines()[0]) from err
         changes[name] = converted
     try:
         return dataclasses.replace(instance, **changes)
-    except Exception as err:  # values fine alone, refused together (e.g. two thresholds)
+    except Exception as err:
+        for name, converted in changes.items():
+            if dataclasses.is_dataclass(converted):
+                continue
+            try:
+                dataclasses.replace(instance, **{name: converted})
+            except Exception as alone:  # the dataclass's own __post_init__ refuses it
+                key, value = _join(prefix, name), values[name]
+                raise _fail(source, key, value, str(alone).splitlines()[0]) from alone
+        # values fine alone, refused together (e.g. two thresholds)
         given = ", ".join(
             _join(prefix, k) if dataclasses.is_dataclass(v) else f"{_join(prefix, k)}={v!r}"
             for k, v in changes.items()

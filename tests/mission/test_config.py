@@ -215,6 +215,14 @@ class _Band:
             raise ValueError(f"low {self.low} must be < high {self.high}")
 
 
+def test_values_that_only_make_sense_together_are_taken_together() -> None:
+    # alone, either end would empty the range [low, high]
+    assert _apply(_Band(), {"low": 2.0, "high": 3.0}, "f.yaml", "band") == _Band(2.0, 3.0)
+    assert _apply(_Band(), {"high": 3.0, "low": 2.0}, "f.yaml", "band") == _Band(2.0, 3.0)
+    with pytest.raises(ConfigError, match=r"band.low 2.0: low 2.0 must be < high 1.0"):
+        _apply(_Band(), {"low": 2.0}, "f.yaml", "band")
+
+
 def test_values_fine_alone_but_refused_together_name_both() -> None:
     assert _apply(_Band(), {"low": 0.5}, "f.yaml", "band") == _Band(low=0.5)
     with pytest.raises(ConfigError) as info:
