@@ -26,22 +26,15 @@ _MARGIN = 10  # cells of outside around the building
 _INNER_HALF = 1  # interior walls are 2·_INNER_HALF cells thick (0.10 m)
 _OUTER = 3  # exterior walls are _OUTER cells thick (0.15 m)
 
-# Room widths along the corridor [cells] per category (0.05 m cells).
+# Room widths along the corridor [cells] per category (0.05 m cells): (lowest, highest) in
+# the ordinary form, then in the narrow form (small rooms 2.0–2.8 m wide, labs 3.0–4.5 m,
+# seminar rooms 3.5–5.0 m).
 _WIDTH_CELLS = {
-    "office": (64, 96),
-    "laboratory": (120, 180),
-    "seminar_room": (150, 220),
-    "study_room": (84, 130),
-    "water_room": (50, 76),
-}
-# The same in the narrow form: small rooms 2.0–2.8 m wide, labs 3.0–4.5 m, seminar rooms
-# 3.5–5.0 m.
-_NARROW_WIDTH_CELLS = {
-    "office": (40, 56),
-    "laboratory": (60, 90),
-    "seminar_room": (70, 100),
-    "study_room": (40, 56),
-    "water_room": (40, 56),
+    "office": ((64, 96), (40, 56)),
+    "laboratory": ((120, 180), (60, 90)),
+    "seminar_room": ((150, 220), (70, 100)),
+    "study_room": ((84, 130), (40, 56)),
+    "water_room": ((50, 76), (40, 56)),
 }
 
 
@@ -72,7 +65,7 @@ def _room_mix(rng: np.random.Generator) -> list[str]:
 
 def generate_office(seed: int, narrow: bool = False) -> World:
     """The procedural office building of `seed` (any integer ≥ 0), furnished, with its start
-    pose in a corridor; `narrow` gives it the narrow rooms of `_NARROW_WIDTH_CELLS` (named
+    pose in a corridor; `narrow` gives it the narrow rooms of `_WIDTH_CELLS` (named
     `office-narrow:SEED`, `office:SEED` otherwise)."""
     if seed < 0:
         raise WorldSpecError(f"office seed {seed} must be >= 0")
@@ -87,8 +80,7 @@ def generate_office(seed: int, narrow: bool = False) -> World:
     n_wings = 2 if layout == "hall_middle" else 1
 
     # Split the rooms into wings and the two sides of each wing, balancing their lengths.
-    table = _NARROW_WIDTH_CELLS if narrow else _WIDTH_CELLS
-    widths = [_cells(rng, *(_c * CELL_M for _c in table[c])) for c in rooms_mix]
+    widths = [_cells(rng, *(_c * CELL_M for _c in _WIDTH_CELLS[c][narrow])) for c in rooms_mix]
     wings: list[list[list[tuple[str, int]]]] = [[[], []] for _ in range(n_wings)]
     lengths = np.zeros((n_wings, 2), dtype=np.int64)
     for cat, w in zip(rooms_mix, widths, strict=True):
