@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from mission.backends.ros2.ports import NodeParams
+    from trees.exploration import TreeParams
 
 EXIT_NO_ROS = 2
 
@@ -27,11 +32,23 @@ def _run(args: argparse.Namespace) -> int:
     from mission.backends.ros2.ports import load_params
 
     default = Path(__file__).resolve().parents[1] / "backends" / "ros2" / "params.yaml"
-    params = load_params(args.params or default)  # checked before ROS 2 is needed
+    params = load_params(args.params or default)  # both checked before ROS 2 is needed
+    tree_params = node_tree_params(params)
     from mission.backends.ros2.node import ros2_missing, run_node
 
     missing = ros2_missing()
     if missing is not None:
         print(f"semantic-explorer: ros2: {missing}", file=sys.stderr)
         return EXIT_NO_ROS
-    return run_node(params)
+    return run_node(params, tree_params)
+
+
+def node_tree_params(params: NodeParams) -> TreeParams:
+    """The tree's parameters of the node: its `mission_config` file's, or the defaults;
+    ConfigError naming the file, key and value for a bad one."""
+    from mission.config import load_config
+    from trees.exploration import TreeParams
+
+    if not params.mission_config:
+        return TreeParams()
+    return load_config(params.mission_config).params

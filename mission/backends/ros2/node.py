@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import importlib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mission.backends.ros2 import conversions as conv
 from mission.backends.ros2.errors import Ros2Error
 from mission.backends.ros2.ports import NodeParams, Ros2Ports, publications, subscriptions
+
+if TYPE_CHECKING:
+    from trees.exploration import TreeParams
 
 ROS2_MISSING = (
     "rclpy is not importable: install ROS 2 Humble or Jazzy (e.g. apt install "
@@ -38,9 +41,11 @@ def message_class(msgtype: str) -> Any:
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
-def run_node(params: NodeParams, node_name: str = "semantic_explorer") -> int:
-    """Run the mission on ROS 2 until the tree ends or Ctrl-C; returns an exit code.
-    Raises ImportError when rclpy is not importable."""
+def run_node(
+    params: NodeParams, tree_params: TreeParams, node_name: str = "semantic_explorer"
+) -> int:
+    """Run the mission tree (built with `tree_params`) on ROS 2 until it ends or Ctrl-C;
+    returns an exit code. Raises ImportError when rclpy is not importable."""
     import py_trees
     import rclpy
     from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -52,7 +57,7 @@ def run_node(params: NodeParams, node_name: str = "semantic_explorer") -> int:
     from mission.recording import Recorders
     from perception.classifier.classifier import PlaceClassifier
     from perception.classifier.shipped_model import shipped_model_path
-    from trees.exploration import TreeParams, create_exploration_tree
+    from trees.exploration import create_exploration_tree
 
     rclpy.init()
     node = Node(node_name)
@@ -88,7 +93,7 @@ def run_node(params: NodeParams, node_name: str = "semantic_explorer") -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     outputs = MissionOutputs(out_dir, mission_log(out_dir, "ros2"))
     classifier = PlaceClassifier(params.model or shipped_model_path(), runtime="onnx")
-    tree = py_trees.trees.BehaviourTree(create_exploration_tree(TreeParams()))
+    tree = py_trees.trees.BehaviourTree(create_exploration_tree(tree_params))
     tree.setup(
         robot=ports.robot_ports(),
         classifier=classifier,

@@ -14,6 +14,7 @@ semantic_explorer:
     camera_mount: [0.0, 0.0, 0.5, 0.0, 0.0]   # x, y, z [m], yaw, pitch [rad] on base_link
     out_dir: out/ros2          # places/NNN and maps, as `run` writes them
     model: ""                  # classifier checkpoint; empty: the shipped model
+    mission_config: ""         # a `run --config` YAML for the tree (its mission: section unused)
     topics:
       color: /camera/color/image_raw
       depth: /camera/aligned_depth_to_color/image_raw   # depth registered to colour

@@ -86,6 +86,10 @@ class NodeParams:
     out_dir: str = "out/ros2"
     model: str = ""
     """Classifier checkpoint; empty: the shipped model."""
+    mission_config: str = ""
+    """A `run --config` YAML whose tree sections (tree, exploration, rotation, recovery,
+    semantic_map, …) the node's tree takes; its `mission:` section is the simulator's and is
+    not used. Empty: the defaults."""
 
     def __post_init__(self) -> None:
         for name in ("tick_rate_hz", "map_rate_hz", "tree_rate_hz", "max_age_s"):

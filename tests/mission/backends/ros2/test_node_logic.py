@@ -216,6 +216,46 @@ def test_without_ros2_the_command_says_what_to_install(tmp_path: Path) -> None:
     assert done.returncode == 2 and len(lines) == 1 and "source /opt/ros" in lines[0]
 
 
+def test_the_node_builds_its_tree_from_the_mission_config_it_names(tmp_path: Path) -> None:
+    from mission.commands.ros2_cmd import node_tree_params
+    from trees.exploration import TreeParams
+
+    assert node_tree_params(load_params(PARAMS_YAML)) == TreeParams()
+    config = tmp_path / "mission.yaml"
+    config.write_text(
+        "mission: {world: office:3}\nexploration: {strategy: nearest}\n"
+        "semantic_map: {doorway_radius_m: 0.8}\n"
+    )
+    tree = node_tree_params(NodeParams(mission_config=str(config)))
+    assert tree.exploration.strategy == "nearest"
+    assert tree.semantic_map.doorway_radius_m == 0.8
+    assert tree.rotation == TreeParams().rotation
+
+
+def test_a_bad_mission_config_is_named_before_ros2_is_needed(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "rclpy").mkdir()  # as above: no rclpy, whatever is installed
+    (tmp_path / "rclpy" / "__init__.py").write_text("raise ImportError('no rclpy')\n")
+    config = tmp_path / "mission.yaml"
+    config.write_text("semantic_map: {door_max_width_m: -2}\n")
+    params = tmp_path / "params.yaml"
+    params.write_text(
+        f"semantic_explorer:\n  ros__parameters:\n    mission_config: {str(config)!r}\n"
+    )
+    root = Path(__file__).resolve().parents[4]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(root)])}
+    done = subprocess.run(
+        [sys.executable, "-m", "mission.cli", "ros2", "run", "--params", str(params)],
+        capture_output=True, text=True, check=False, env=env,
+    )  # fmt: skip
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 1 and len(lines) == 1  # as `run --config` with that file
+    assert "semantic_map.door_max_width_m -2" in lines[0] and "source /opt/ros" not in lines[0]
+
+
 def test_message_classes_resolve_with_rclpy() -> None:
     pytest.importorskip("rclpy")
     from mission.backends.ros2.node import message_class
