@@ -227,7 +227,7 @@ def load_semantic_map_json(path: str | os.PathLike[str]) -> dict[int, RoomBelief
     src = Path(path)
     try:
         doc = json.loads(src.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as err:
+    except (OSError, ValueError) as err:  # ValueError: bad JSON or not UTF-8
         raise MapFileError(f"{src}: cannot read the semantic map ({err})") from err
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
         raise MapFileError(f"{src}: schema is not {SCHEMA!r}")

@@ -456,7 +456,8 @@ def _done_places(out: Path) -> set[str]:
     if not manifest.is_file():
         return set()
     done: dict[str, str] = {}
-    for line in manifest.read_text().splitlines():
+    # a damaged line (bad bytes included) fails to parse, and its place is rendered again
+    for line in manifest.read_text(encoding="utf-8", errors="replace").splitlines():
         try:
             place_id = str(json.loads(line)["place_id"])
         except (json.JSONDecodeError, KeyError, TypeError):

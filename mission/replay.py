@@ -83,8 +83,8 @@ def load_topics(path: str | Path | None) -> tuple[BagTopics, BagFrames]:
         return BagTopics(), BagFrames()
     src = Path(path)
     try:
-        document = yaml.safe_load(src.read_text()) or {}
-    except (OSError, yaml.YAMLError) as err:
+        document = yaml.safe_load(src.read_text(encoding="utf-8")) or {}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise UsageError(f"--topics {src}: cannot read it ({err})") from err
     if not isinstance(document, dict):
         raise UsageError(f"--topics {src}: must be a mapping of topic names")

@@ -8,6 +8,7 @@ the tree and the report need to go on as if never stopped.
 from __future__ import annotations
 
 import os
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -122,7 +123,8 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
                 trace_coverage=coverage,
                 trace_path_m=path_m,
             )
-    except (KeyError, ValueError, OSError) as err:
+    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as err:
+        # EOFError: an empty file; BadZipFile: a truncated one
         raise UsageError(f"--resume {str(out_dir)!r}: {STATE_FILE} is unreadable: {err}") from err
 
 

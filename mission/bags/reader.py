@@ -122,7 +122,7 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
     try:
         with Reader(src) as reader:
             return {c.topic: c.msgtype for c in reader.connections}
-    except (ReaderError, OSError) as err:
+    except (ReaderError, OSError, UnicodeDecodeError) as err:  # bad bytes in metadata.yaml
         raise BagError(f"{src}: not a readable rosbag2 folder ({err})") from err
 
 

@@ -19,6 +19,11 @@ import numpy as np
 
 from perception.errors import ClassifierError
 
+MAX_THREADS = 256
+"""The most inference threads `--threads` takes (torch allocates per-thread state)."""
+PLOT_SUFFIXES = (".png", ".svg", ".pdf")
+"""What `--plot` can write."""
+
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the `classify` command."""
@@ -28,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     c.add_argument("place", nargs="?", help="a place folder (view_i.png, panorama.png) or image")
     c.add_argument("--model", help="model file (default: the shipped model)")
-    c.add_argument("--plot", help="write the distribution as a bar chart (PNG)")
+    c.add_argument("--plot", help="write the distribution as a bar chart (.png, .svg or .pdf)")
     c.add_argument("--data", help="classify every place of this data set instead")
     c.add_argument("--out", help="with --data: folder for summary.json and predictions.jsonl")
     c.add_argument("--runtime", choices=("torch", "onnx"), default="torch", help="(torch)")
@@ -91,8 +96,10 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError("give either a place folder or image, or --data DIR (not both)")
     if args.data is not None and args.out is None:
         raise UsageError("--data needs --out for summary.json")
-    if args.threads <= 0:
-        raise UsageError(f"--threads {args.threads} must be > 0")
+    if not 1 <= args.threads <= MAX_THREADS:
+        raise UsageError(f"--threads {args.threads} must be 1..{MAX_THREADS}")
+    if args.plot and Path(args.plot).suffix.lower() not in PLOT_SUFFIXES:
+        raise UsageError(f"--plot {args.plot!r} must end in {', '.join(PLOT_SUFFIXES)}")
     import torch
 
     torch.set_num_threads(args.threads)

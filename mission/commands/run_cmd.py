@@ -87,6 +87,13 @@ def _run(args: argparse.Namespace) -> int:
             raise UsageError(f"--resume {args.resume!r}: no config.yaml there")
         if args.config:
             raise UsageError("--resume takes the interrupted run's config; drop --config")
+        for dest in ("world", "seed"):  # the saved maps belong to the saved world
+            if getattr(args, dest) is not None:
+                flag = _FLAG_KEYS[dest][0]
+                raise UsageError(
+                    f"{flag} {getattr(args, dest)}: --resume continues the mission in the world "
+                    f"of {str(saved)!r}; drop {flag}"
+                )
         args.config = str(saved)
         if args.record:
             raise UsageError("--record cannot continue a bag; record a new run instead of --resume")

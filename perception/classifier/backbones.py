@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,6 +28,19 @@ class Preprocessing:
     input_size: int
     mean: tuple[float, float, float]
     std: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.input_size, int) and 32 <= self.input_size <= 1024):
+            raise ClassifierError(f"input_size {self.input_size!r} must be 32..1024 px")
+        for name in ("mean", "std"):
+            value = getattr(self, name)
+            if not (
+                len(value) == 3
+                and all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)
+            ):
+                raise ClassifierError(f"{name} {list(value)!r} must be 3 finite numbers (RGB)")
+        if min(self.std) <= 0.0:
+            raise ClassifierError(f"std {list(self.std)!r} must be > 0")
 
 
 ARCHITECTURES: dict[str, Preprocessing] = {

@@ -124,7 +124,7 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet | PlaceEnsemble, ModelIn
     try:
         classes = tuple(json.loads(meta["classes"]))
         raw = json.loads(meta["preprocessing"])
-        prep = Preprocessing(int(raw["input_size"]), tuple(raw["mean"]), tuple(raw["std"]))
+        prep = Preprocessing(raw["input_size"], tuple(raw["mean"]), tuple(raw["std"]))
         info = ModelInfo(
             meta["arch"],
             meta["input_mode"],

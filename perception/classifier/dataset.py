@@ -52,8 +52,12 @@ def load_manifest(data_dir: str | Path) -> list[PlaceRecord]:
     path = root / MANIFEST
     if not path.is_file():
         raise ClassifierError(f"data set {str(root)!r} has no {MANIFEST}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ClassifierError(f"{path} cannot be read as UTF-8 text: {err}") from err
     records = []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
+    for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
         where = f"{path}:{number}"

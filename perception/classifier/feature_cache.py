@@ -100,8 +100,8 @@ def place_features(
         npy, meta = Path(cache_dir) / f"{name}.npy", Path(cache_dir) / f"{name}.json"
         if npy.is_file() and meta.is_file():
             try:
-                stored = json.loads(meta.read_text()).get("key")
-            except json.JSONDecodeError:
+                stored = json.loads(meta.read_text(encoding="utf-8")).get("key")
+            except (ValueError, AttributeError):  # not JSON, not UTF-8, or not an object
                 stored = None
             if stored == key:
                 return np.load(npy)

@@ -53,8 +53,8 @@ class SolverConfig:
         """Read a solver YAML; unknown keys and wrong types are errors naming the key."""
         path = Path(path)
         try:
-            raw = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as err:
+            raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
             raise ClassifierError(f"solver file {str(path)!r} is unreadable: {err}") from err
         if not isinstance(raw, dict):
             raise ClassifierError(f"solver file {str(path)!r} must hold a mapping")

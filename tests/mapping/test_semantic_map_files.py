@@ -81,6 +81,9 @@ def test_broken_json_is_refused(tmp_path: Path) -> None:
     bad.write_text("{not json")
     with pytest.raises(MapFileError, match="x.json"):
         load_semantic_map_json(bad)
+    bad.write_bytes(b"\xff\xfe{}")  # not UTF-8
+    with pytest.raises(MapFileError, match="cannot read the semantic map"):
+        load_semantic_map_json(bad)
     bad.write_text(json.dumps({"schema": "other"}))
     with pytest.raises(MapFileError, match="schema"):
         load_semantic_map_json(bad)

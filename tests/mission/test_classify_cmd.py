@@ -133,6 +133,8 @@ def _other_classes(model: Path, out: Path) -> Path:
         "corrupt model",
         "classes",
         "missing data file",
+        "threads",
+        "plot format",
     ],
 )
 def test_bad_input_gives_one_line(
@@ -159,6 +161,10 @@ def test_bad_input_gives_one_line(
     elif problem == "classes":
         model = str(_other_classes(tiny_model(), tmp_path / "other.safetensors"))
         expected = "kitchen"
+    elif problem == "threads":
+        target, expected = [str(place), "--threads", "100000"], "--threads 100000 must be 1..256"
+    elif problem == "plot format":
+        target, expected = [str(place), "--plot", str(tmp_path / "p.txt")], "must end in .png"
     else:
         data = tmp_path / "data"
         shutil.copytree(tiny_place_set(), data, ignore=shutil.ignore_patterns("cache"))

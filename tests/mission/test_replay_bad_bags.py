@@ -184,12 +184,18 @@ def test_topics_file_renames_and_bad_keys_are_one_line(tmp_path: Path) -> None:
     bad.write_text("laser: /scan\n")
     with pytest.raises(UsageError, match="unknown key 'laser'"):
         load_topics(bad)
+    bad.write_bytes(b"\xff\xfe\x00binary")
+    with pytest.raises(UsageError, match="cannot read it"):
+        load_topics(bad)
 
 
 def test_a_folder_that_is_not_a_bag_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(BagError):
         replay_bag(tmp_path, tmp_path / "out", classifier=FakeClassifier())
     assert main(["replay", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 1
+    (tmp_path / "metadata.yaml").write_bytes(b"\xff\xfe\x00binary")  # not even text
+    with pytest.raises(BagError, match="not a readable rosbag2 folder"):
+        replay_bag(tmp_path, tmp_path / "out", classifier=FakeClassifier())
 
 
 def test_contact_events_mark_the_replayed_grid_and_a_bad_one_is_one_line(tmp_path: Path) -> None:

@@ -172,6 +172,30 @@ def test_resume_of_a_folder_without_a_mission_is_one_line(tmp_path: Path) -> Non
     assert len([line for line in done.stderr.splitlines() if line.strip()]) == 1
 
 
+@pytest.mark.parametrize("damage", ["empty", "truncated", "other world"])
+def test_resume_of_a_damaged_or_mismatched_mission_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], damage: str
+) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "--world", "office:3", "--max-sim-time", "15", "--out", str(out)]) == 0
+    state = out / "state.npz"
+    flags: list[str] = []
+    if damage == "empty":
+        state.write_bytes(b"")
+        expected = "state.npz is unreadable"
+    elif damage == "truncated":
+        state.write_bytes(state.read_bytes()[:500])
+        expected = "state.npz is unreadable"
+    else:
+        flags, expected = ["--world", "office:5"], "--world office:5: --resume continues"
+    kept = sorted(p.name for p in (out / "places").iterdir())
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), *flags]) != 0
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and expected in err[0], err
+    assert sorted(p.name for p in (out / "places").iterdir()) == kept  # nothing lost
+
+
 @pytest.mark.slow
 def test_the_default_world_is_explored_to_its_targets(tmp_path: Path) -> None:
     # The targets on the default building (about 2 minutes on 2 cores).

@@ -125,6 +125,34 @@ def test_a_checkpoint_with_another_class_list_is_refused(tmp_path: Path) -> None
         load_checkpoint(path)
 
 
+@pytest.mark.parametrize(
+    ("prep", "named"),
+    [
+        ({"input_size": 0, "mean": [0.5] * 3, "std": [0.5] * 3}, "input_size 0"),
+        ({"input_size": 224, "mean": [0.5] * 2, "std": [0.5] * 3}, "mean \\[0.5, 0.5\\]"),
+        ({"input_size": 224, "mean": "abc", "std": [0.5] * 3}, "mean \\['a', 'b', 'c'\\]"),
+        ({"input_size": 224, "mean": [0.5] * 3, "std": [0.5, 0.0, 0.5]}, "std .* must be > 0"),
+    ],
+)
+def test_a_checkpoint_with_unusable_preprocessing_is_refused_by_name(
+    tmp_path: Path, prep: dict[str, object], named: str
+) -> None:
+    from safetensors.torch import save_file
+
+    path = tmp_path / "prep.safetensors"
+    meta = {
+        "format": "semantic-explorer/place-classifier/1",
+        "arch": "mobilenet_v2",
+        "input_mode": "views",
+        "classes": json.dumps(list(CATEGORIES)),
+        "preprocessing": json.dumps(prep),
+        "head_only": "true",
+    }
+    save_file({"head.weight": torch.zeros(8, 1280), "head.bias": torch.zeros(8)}, str(path), meta)
+    with pytest.raises(ClassifierError, match=f"bad metadata: {named}"):
+        load_checkpoint(path)
+
+
 def test_unknown_architecture_is_named() -> None:
     with pytest.raises(ClassifierError, match="unknown architecture 'resnet'"):
         PlaceNet("resnet", 8, pretrained=False)

@@ -71,6 +71,9 @@ def test_an_unknown_category_and_bad_json_are_named(tmp_path: Path) -> None:
     (root / "manifest.jsonl").write_text("{not json\n")
     with pytest.raises(ClassifierError, match=":1: bad place record"):
         load_manifest(root)
+    (root / "manifest.jsonl").write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe")
+    with pytest.raises(ClassifierError, match="manifest.jsonl cannot be read as UTF-8"):
+        load_manifest(root)
 
 
 def test_no_manifest_is_named(tmp_path: Path) -> None:

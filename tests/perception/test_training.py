@@ -45,11 +45,12 @@ def test_step_policy_divides_by_ten_every_stepsize() -> None:
         ("base_lr: [\n", "unreadable"),
         ("- 1\n", "must hold a mapping"),
         ("clip_gradients: -1\n", "clip_gradients=-1 must be >= 0"),
+        ("\udcff\udcfe binary", "unreadable"),
     ],
 )
 def test_bad_solver_files_are_named(tmp_path: Path, text: str, message: str) -> None:
     path = tmp_path / "solver.yaml"
-    path.write_text(text)
+    path.write_bytes(text.encode("utf-8", errors="surrogateescape"))  # \udcff: the byte 0xff
     with pytest.raises(ClassifierError, match=message):
         SolverConfig.from_yaml(path)
 

@@ -110,8 +110,8 @@ def load_params(path: str | Path, node_name: str = "semantic_explorer") -> NodeP
     `topics.NAME`); Ros2Error naming the file and the key for anything unknown or wrong."""
     src = Path(path)
     try:
-        document = yaml.safe_load(src.read_text()) or {}
-    except (OSError, yaml.YAMLError) as err:
+        document = yaml.safe_load(src.read_text(encoding="utf-8")) or {}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise Ros2Error(f"params {src}: cannot read it ({err})") from err
     try:
         values = dict(document[node_name]["ros__parameters"])

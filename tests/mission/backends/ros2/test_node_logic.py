@@ -187,6 +187,9 @@ def test_the_shipped_params_file_loads_and_bad_keys_are_named(tmp_path: Path) ->
     bad.write_text("semantic_explorer:\n  ros__parameters:\n    tick_rate_hz: -1\n")
     with pytest.raises(Ros2Error, match="tick_rate_hz -1"):
         load_params(bad)
+    bad.write_bytes(b"\xff\xfe binary")
+    with pytest.raises(Ros2Error, match="cannot read it"):
+        load_params(bad)
 
 
 def test_tree_snapshot_lists_every_node() -> None:
