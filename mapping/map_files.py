@@ -214,6 +214,8 @@ def read_map_image(path: Path) -> np.ndarray:
         raw = path.read_bytes()
     except OSError as err:
         raise MapFileError(f"{path}: cannot read map image ({err})") from err
+    if not raw:
+        raise MapFileError(f"{path}: the map image is an empty file")
     pixels = cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
     if pixels is None:
         raise MapFileError(f"{path}: not an image OpenCV can decode")

@@ -42,6 +42,7 @@ from mapping.rooms import RoomSegmentationParams
 from mapping.semantic import PlaceObservation
 from mapping.semantic_map import SemanticMap, SemanticMapParams, build_semantic_map
 from mission.backends.ros2 import conversions as conv
+from mission.bags.errors import BagError
 from mission.bags.reader import (
     INCOMPLETE_PLACE,
     INVALID,
@@ -570,13 +571,20 @@ def replay_bag(
     progress: TextIO | None = None,
 ) -> ReplayResult:
     """Replay `bag` into `out_dir` (places/NNN, maps, mission.log, report.json). Raises
-    BagError only when `bag` is not a readable rosbag2 folder at all."""
+    BagError, before anything is written, when `bag` is not a readable rosbag2 folder at all
+    or one of `topics` holds another message type than its stream needs."""
     started = time.perf_counter()
     src, out = Path(bag), Path(out_dir)
     topics, frames = topics or BagTopics(), frames or BagFrames()
     wanted = [topics.tf, topics.odom, topics.scan, topics.color, topics.depth, topics.camera_info]
     wanted += list(topics.events())
     available = bag_topics(src)
+    for name, (topic, msgtype) in topics.replayed_types().items():
+        if available.get(topic, msgtype) != msgtype:
+            raise BagError(
+                f"{src}: topic {topic!r} (the {name} stream) holds {available[topic]}, "
+                f"not {msgtype}: check --topics"
+            )
     if topics.contact in available:  # only a mission that bumped has contacts
         wanted.append(topics.contact)
     messages, problems = read_bag(src, wanted)

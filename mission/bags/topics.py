@@ -47,6 +47,23 @@ class BagTopics:
             self.semantic_map,
         )
 
+    def replayed_types(self) -> dict[str, tuple[str, str]]:
+        """Field name → (topic, message type) of every stream `replay` reads."""
+        types = {
+            "tf": conv.TF_MESSAGE,
+            "odom": conv.ODOMETRY,
+            "color": conv.IMAGE,
+            "depth": conv.IMAGE,
+            "camera_info": conv.CAMERA_INFO,
+            "scan": conv.LASER_SCAN,
+            "place": conv.STRING,
+            "mission": conv.STRING,
+            "scan_geometry": conv.STRING,
+            "scan_clearing": conv.STRING,
+            "contact": conv.STRING,
+        }
+        return {name: (getattr(self, name), msgtype) for name, msgtype in types.items()}
+
     def events(self) -> tuple[str, ...]:
         """Our own JSON event topics that every bag of ours has (place, mission, scan_geometry,
         scan_clearing; `contact` only a mission that bumped into something)."""

@@ -49,6 +49,8 @@ def read_grey_image(path: Path) -> np.ndarray:
     raw = np.fromfile(path, dtype=np.uint8) if path.is_file() else None
     if raw is None:
         raise MapFileError(f"{path}: no such image file")
+    if raw.size == 0:
+        raise MapFileError(f"{path}: an empty file, not an image")
     img = cv2.imdecode(raw, cv2.IMREAD_UNCHANGED)
     if img is None:
         raise MapFileError(f"{path}: not an image OpenCV can decode")

@@ -102,7 +102,7 @@ def _run(args: argparse.Namespace) -> int:
 
     from perception.categories import CATEGORIES
     from perception.classifier.backbones import ARCHITECTURES, PlaceNet
-    from perception.classifier.checkpoint import ModelInfo, save_checkpoint
+    from perception.classifier.checkpoint import ModelInfo, check_writable, save_checkpoint
     from perception.classifier.dataset import load_manifest
     from perception.classifier.solver import SolverConfig
     from perception.classifier.training import plot_curves
@@ -112,6 +112,9 @@ def _run(args: argparse.Namespace) -> int:
         raise ClassifierError(f"--out {str(out)!r} must end in .safetensors")
     if args.augment < 0:
         raise ClassifierError(f"--augment {args.augment} must be >= 0")
+    if args.seed < 0:
+        raise ClassifierError(f"--seed {args.seed} must be >= 0")
+    check_writable(out)
     records = load_manifest(args.data)
     labels = np.array([r.label for r in records])
     rng = np.random.default_rng(args.seed)

@@ -88,10 +88,26 @@ def save_checkpoint(net: PlaceNet | PlaceEnsemble, info: ModelInfo, path: str | 
         "ensemble_blocks": json.dumps(list(info.ensemble_blocks)),
     }
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    save_file({k: v.contiguous() for k, v in state.items()}, str(tmp), metadata=metadata)
-    os.replace(tmp, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_file({k: v.contiguous() for k, v in state.items()}, str(tmp), metadata=metadata)
+        os.replace(tmp, path)
+    except (OSError, SafetensorError) as err:
+        raise ClassifierError(f"model file {str(path)!r} cannot be written: {err}") from err
+
+
+def check_writable(path: str | Path) -> None:
+    """Raise ClassifierError naming `path` unless a model file can be written there (its
+    folder is made when missing): checked before hours of training, not after."""
+    path = Path(path)
+    probe = path.with_name(path.name + ".probe")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise ClassifierError(f"model file {str(path)!r} cannot be written: {err}") from err
 
 
 def _read_metadata(path: Path) -> dict[str, str]:

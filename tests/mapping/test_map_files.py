@@ -140,6 +140,7 @@ def test_good_yaml_of_the_bad_cases_loads(tmp_path: Path) -> None:
         ("m.pgm", b"P5\n4 4\n255\n" + bytes(10), "10 pixel bytes"),
         ("m.pgm", b"P5\n4", "header ends early"),
         ("m.png", b"not a png at all", "decode"),
+        ("m.png", b"", "an empty file"),
     ],
 )
 def test_bad_images_raise(tmp_path: Path, name: str, data: bytes, message: str) -> None:

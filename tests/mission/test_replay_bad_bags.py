@@ -147,6 +147,19 @@ def test_scans_without_a_pose_are_skipped_and_counted(tmp_path: Path) -> None:
     assert report["skipped_messages"] == 5
 
 
+def test_topics_of_another_message_type_are_one_line_before_anything_is_written(
+    tmp_path: Path,
+) -> None:
+    with BagWriter(tmp_path / "bag") as bag:
+        for k in range(3):
+            _write_tf(bag, _pose(k), 0.1 * (k + 1))
+            bag.write_scan(_room_scan(_pose(k), 0.1 * (k + 1)))
+    swapped = BagTopics(scan="/tf")  # as a --topics file with `scan: /tf` gives
+    with pytest.raises(BagError, match="'/tf' \\(the scan stream\\) holds tf2_msgs/msg/TFMessage"):
+        replay_bag(tmp_path / "bag", tmp_path / "out", topics=swapped, classifier=FakeClassifier())
+    assert not (tmp_path / "out").exists()
+
+
 def _frame(yaw: float, t: float) -> RgbdFrame:
     rng = np.random.default_rng(int(yaw * 1000) % 2**31)
     intr = CameraIntrinsics.from_fov(320, 240, 58.0)

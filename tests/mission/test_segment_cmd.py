@@ -52,6 +52,8 @@ def test_bad_inputs_give_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
     cv2.imwrite(str(other), np.zeros((10, 10), np.uint8))
     wide = tmp_path / "deep.png"
     cv2.imwrite(str(wide), np.zeros((10, 10), np.uint16))
+    empty = tmp_path / "empty.png"
+    empty.write_bytes(b"")
     broken = tmp_path / "map.yaml"
     broken.write_text("image: [unclosed\n")
     cases = [
@@ -59,6 +61,7 @@ def test_bad_inputs_give_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
         (["segment", str(wide), "--out", str(tmp_path / "b")], "uint16"),
         (["segment", str(broken), "--out", str(tmp_path / "c")], "map.yaml"),
         (["segment", str(tmp_path / "none.png"), "--out", str(tmp_path / "d")], "none.png"),
+        (["segment", str(empty), "--out", str(tmp_path / "e")], "empty.png: an empty file"),
     ]
     for argv, needle in cases:
         assert main(argv) == 1

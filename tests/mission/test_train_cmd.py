@@ -72,7 +72,10 @@ def _copy_without_a_view(tmp_path: Path) -> Path:
     return dst
 
 
-@pytest.mark.parametrize("problem", ["missing view", "bad suffix", "bad fraction", "no data"])
+@pytest.mark.parametrize(
+    "problem",
+    ["missing view", "bad suffix", "bad fraction", "no data", "negative seed", "unwritable out"],
+)
 def test_bad_input_gives_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], problem: str
 ) -> None:
@@ -82,6 +85,8 @@ def test_bad_input_gives_one_line(
         "bad suffix": "must end in .safetensors",
         "bad fraction": "--val-fraction 1.5",
         "no data": "has no manifest.jsonl",
+        "negative seed": "--seed -1 must be >= 0",
+        "unwritable out": "cannot be written",
     }[problem]
     if problem == "missing view":
         data = str(_copy_without_a_view(tmp_path))
@@ -89,6 +94,11 @@ def test_bad_input_gives_one_line(
         out = str(tmp_path / "m.pt")
     elif problem == "bad fraction":
         extra = ["--val-fraction", "1.5"]
+    elif problem == "negative seed":
+        extra = ["--seed", "-1"]
+    elif problem == "unwritable out":
+        (tmp_path / "file").write_text("")  # a file where the model's folder should be
+        out = str(tmp_path / "file" / "m.safetensors")
     else:
         data = str(tmp_path)
     rc = main(

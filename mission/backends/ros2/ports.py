@@ -127,7 +127,13 @@ def load_params(path: str | Path, node_name: str = "semantic_explorer") -> NodeP
         if key not in topic_names or not isinstance(value, str):
             raise Ros2Error(f"params {src}: topics.{key} {value!r} is not a known topic name")
     if "camera_mount" in values:
-        values["camera_mount"] = tuple(float(v) for v in values["camera_mount"])
+        mount = values["camera_mount"]
+        try:
+            values["camera_mount"] = tuple(float(v) for v in mount)
+        except (TypeError, ValueError) as err:
+            raise Ros2Error(
+                f"params {src}: camera_mount {mount!r} must be 5 numbers (x, y, z, yaw, pitch)"
+            ) from err
     try:
         return NodeParams(topics=NodeTopics(**topics_doc), **values)
     except (TypeError, ValueError, Ros2Error) as err:
