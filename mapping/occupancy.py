@@ -17,6 +17,10 @@ from mapping.errors import GridError
 from mapping.geometry import GridGeometry, Pose2D
 from perception.sensors import LaserScan
 
+MISSION_RESOLUTION_M = (0.01, 0.5)
+"""The cell sizes [m] a mission's growing grid may have: finer makes a building's grid
+billions of cells, coarser loses every door."""
+
 
 def _logit(p: float) -> float:
     return math.log(p / (1.0 - p))
@@ -116,7 +120,11 @@ class OccupancyGrid:
 
     @staticmethod
     def growing(resolution_m: float = 0.05, params: OccupancyParams | None = None) -> OccupancyGrid:
-        """An empty grid (0 × 0 cells) that grows as scans see new space."""
+        """An empty grid (0 × 0 cells) that grows as scans see new space; GridError unless
+        `resolution_m` [m] lies in MISSION_RESOLUTION_M."""
+        low, high = MISSION_RESOLUTION_M
+        if not low <= resolution_m <= high:
+            raise GridError(f"grid resolution {resolution_m} m must be in {low}..{high} m")
         return OccupancyGrid(GridGeometry(resolution_m, 0.0, 0.0, 0, 0), params=params, grows=True)
 
     @staticmethod

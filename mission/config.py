@@ -20,6 +20,7 @@ from typing import Any
 import yaml
 
 from mapping.frontiers import STRATEGIES
+from mapping.occupancy import MISSION_RESOLUTION_M
 from mission.app import SimMission
 from mission.errors import UsageError
 
@@ -60,7 +61,10 @@ _CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "recovery.wait_s": (_non_negative, "must be ≥ 0"),
     "recovery.max_in_place": (_positive, "must be > 0"),
     "recovery.in_place_m": (_non_negative, "must be ≥ 0"),
-    "tree.resolution_m": (_positive, "must be > 0"),
+    "tree.resolution_m": (
+        lambda v: MISSION_RESOLUTION_M[0] <= v <= MISSION_RESOLUTION_M[1],
+        f"must be in {MISSION_RESOLUTION_M[0]}..{MISSION_RESOLUTION_M[1]} m",
+    ),
     "tree.floor_near_m": (_positive, "must be > 0"),
     "tree.laser_band_m": (lambda v: 0 <= v[0] < v[1], "must be [low, high] with 0 ≤ low < high"),
     "tree.settle_s": (_non_negative, "must be ≥ 0"),

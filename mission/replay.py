@@ -37,7 +37,7 @@ from behaviours import keys
 from behaviours.ports import ObservedPlace, PlaceClassifierPort
 from mapping.errors import MappingError
 from mapping.geometry import Pose2D, wrap_angle
-from mapping.occupancy import OccupancyGrid, OccupancyParams
+from mapping.occupancy import MISSION_RESOLUTION_M, OccupancyGrid, OccupancyParams
 from mapping.rooms import RoomSegmentationParams
 from mapping.semantic import PlaceObservation
 from mapping.semantic_map import SemanticMap, SemanticMapParams, build_semantic_map
@@ -337,8 +337,9 @@ class Replay:
     def _mission_event(self, doc: dict[str, Any]) -> None:
         try:
             resolution_m = float(doc.get("resolution_m", self.resolution_m))
-            if not (math.isfinite(resolution_m) and resolution_m > 0.0):
-                raise ValueError(f"resolution_m {resolution_m} must be > 0")
+            low, high = MISSION_RESOLUTION_M
+            if not low <= resolution_m <= high:  # NaN fails too
+                raise ValueError(f"resolution_m {resolution_m} must be in {low}..{high} m")
             occupancy = OccupancyParams(**doc["occupancy"]) if "occupancy" in doc else None
             semantic = semantic_params(doc["semantic_map"]) if "semantic_map" in doc else None
         except (TypeError, ValueError, MappingError) as err:  # keep the defaults

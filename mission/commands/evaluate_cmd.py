@@ -195,6 +195,8 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--repeats {args.repeats} must be > 0")
     if args.train_per_category <= 0:
         raise UsageError(f"--train-per-category {args.train_per_category} must be > 0")
+    if args.seed < 0:
+        raise UsageError(f"--seed {args.seed} must be >= 0")
     if args.augment < 0 or args.alexnet_max_iter <= 0:
         raise UsageError("--augment must be >= 0 and --alexnet-max-iter > 0")
     data = Path(args.data)

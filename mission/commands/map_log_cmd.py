@@ -25,9 +25,11 @@ def _run(args: argparse.Namespace) -> int:
     from mapping.carmen_log import map_log, read_carmen_log
     from mapping.errors import GridError
     from mapping.map_files import save_map
+    from mapping.occupancy import MISSION_RESOLUTION_M
 
-    if not args.resolution > 0.0:
-        raise GridError(f"--resolution {args.resolution} must be > 0")
+    low, high = MISSION_RESOLUTION_M
+    if not low <= args.resolution <= high:  # NaN fails too
+        raise GridError(f"--resolution {args.resolution} must be in {low}..{high} m")
     log = read_carmen_log(args.log)
     if not log.scans:
         raise GridError(f"{args.log}: no usable FLASER records")

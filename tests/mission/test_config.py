@@ -171,6 +171,7 @@ def test_the_config_is_written_atomically(tmp_path: Path) -> None:
         ("tree: {laser_band_m: [0.5]}\n", "tree.laser_band_m", "[0.5]"),
         ("tree: {laser_band_m: [0.5, 0.1]}\n", "tree.laser_band_m", "[0.5, 0.1]"),
         ("tree: {stitch_mode: fast}\n", "tree.stitch_mode", "'fast'"),
+        ("tree: {resolution_m: 0.0001}\n", "tree.resolution_m", "0.0001"),
         ("mission: {max_sim_time_s: .nan}\n", "mission.max_sim_time_s", "nan"),
         ("mission: {dt_s: 0}\n", "mission.dt_s", "0"),
         ("stuck: {window_s: -2}\n", "stuck.window_s", "-2"),

@@ -106,12 +106,13 @@ def test_a_bag_with_every_problem_is_read_to_the_end(tmp_path: Path) -> None:
 
 
 def test_bad_event_documents_are_counted_and_the_map_is_kept(tmp_path: Path) -> None:
-    """Our JSON events with wrong contents: a mission event with a negative resolution, a
+    """Our JSON events with wrong contents: mission events with a negative and a tiny resolution, a
     scan_geometry without its angles, a scan_clearing with a negative range, a place event
     whose annotated_after_scan_ns is a string. Each is one INVALID line; nothing stops."""
     t = BagTopics()
     with BagWriter(tmp_path / "events") as bag:
         bag.write_json(t.mission, {"resolution_m": -0.05}, 0.05)
+        bag.write_json(t.mission, {"resolution_m": 1e-5}, 0.05)  # billions of cells
         bag.write_json(t.scan_geometry, {"angle_min": 0.0}, 0.05)
         for k in range(10):
             stamp = 0.1 * (k + 1)
@@ -124,8 +125,9 @@ def test_bad_event_documents_are_counted_and_the_map_is_kept(tmp_path: Path) -> 
         bag.write_json(t.place, place, 1.05)
     report = replay_bag(tmp_path / "events", tmp_path / "out", classifier=FakeClassifier()).report
     lines = report["problem_lines"]
-    assert report["problems"][INVALID] == 4, lines
+    assert report["problems"][INVALID] == 5, lines
     assert any("resolution_m -0.05" in line for line in lines)
+    assert any("resolution_m 1e-05 must be in 0.01..0.5 m" in line for line in lines)
     assert any("scan_geometry event" in line for line in lines)
     assert any("clear_from_m" in line and "≥ 0" in line for line in lines)
     assert any("annotated_after_scan_ns 'soon'" in line for line in lines)
