@@ -316,7 +316,8 @@ def _label_leftovers(labels: np.ndarray, free: np.ndarray, min_cells: int) -> np
 
 def _renumber(labels: np.ndarray) -> np.ndarray:
     """Labels renumbered 1..N in order of first appearance (row-major), 0 kept."""
-    return _renumber_kernel(np.ascontiguousarray(labels, dtype=np.int32))
+    labels = np.ascontiguousarray(labels, dtype=np.int32)
+    return labels.copy() if labels.size == 0 else _renumber_kernel(labels)
 
 
 @numba.njit(cache=True)

@@ -80,9 +80,10 @@ def write_place(out_dir: Path, place: ObservedPlace) -> Path:
 
 
 def write_maps(out_dir: Path, blackboard: dict[str, Any]) -> None:
-    """map.yaml/.pgm/.png and semantic_map.png/.json from a blackboard snapshot."""
+    """map.yaml/.pgm/.png and semantic_map.png/.json from a blackboard snapshot; nothing
+    while there is no grid, or it has no cell yet (a replay whose scans were all unusable)."""
     grid: OccupancyGrid | None = blackboard.get(keys.MAP_OCCUPANCY)
-    if grid is None:
+    if grid is None or grid.geometry.width == 0 or grid.geometry.height == 0:
         return
     save_map(grid, out_dir / "map.yaml")
     semantic: SemanticMap | None = blackboard.get(keys.MAP_SEMANTIC)

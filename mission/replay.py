@@ -525,7 +525,12 @@ class Replay:
         probabilities = np.asarray(result.probabilities, dtype=np.float64)
         before = self.semantic.observations if self.semantic is not None else ()
         observation = PlaceObservation(pose, probabilities)
-        self.semantic = build_semantic_map(self.grid, (*before, observation), self.semantic_params)
+        try:  # e.g. every scan so far was NaN: no mapped space holds the place
+            semantic = build_semantic_map(self.grid, (*before, observation), self.semantic_params)
+        except MappingError as err:
+            self.problems.add(INCOMPLETE_PLACE, topic, f"{type(err).__name__}: {err}")
+            return
+        self.semantic = semantic
         place = ObservedPlace(
             index=index,
             pose=pose,
@@ -552,11 +557,15 @@ class Replay:
         while self.pending_scans:
             scan = self.pending_scans.popleft()
             self._integrate(scan, conv.stamp_ns(scan.stamp_s))
-        self._places_due(self.last_scan_ns if self.last_scan_ns is not None else 0)
-        for pending in self.pending_places:
-            self._event_place(pending.document)
-        self.pending_places = []
-        self.outputs.mission_finished(self.snapshot())
+        try:
+            self._places_due(self.last_scan_ns if self.last_scan_ns is not None else 0)
+            for pending in self.pending_places:
+                self._event_place(pending.document)
+        except (ValueError, MissionError) as err:  # as in the loop: counted, and the maps kept
+            self.problems.add(INVALID, self.topics.place, f"{type(err).__name__}: {err}")
+        finally:
+            self.pending_places = []
+            self.outputs.mission_finished(self.snapshot())
 
 
 def replay_bag(

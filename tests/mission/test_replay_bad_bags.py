@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -169,25 +170,42 @@ def _frame(yaw: float, t: float) -> RgbdFrame:
     return RgbdFrame(rgb, np.full((240, 320), 2.0, np.float32), intr, CameraMount(), t)
 
 
-def test_a_robot_bag_without_place_events_gives_its_turn_in_place(tmp_path: Path) -> None:
+def _turn_bag(path: Path, scan_nan: bool = False) -> None:
     """Odometry only (no TF), colour images at 5°-steps of a full turn, no place events."""
-    with BagWriter(tmp_path / "robot") as bag:
+    with BagWriter(path) as bag:
         t = 0.0
         for k in range(80):  # 0..395°: a full turn and a bit
             t += 0.1
             yaw = math.remainder(math.radians(5.0 * k), 2 * math.pi)
             pose = Pose2D(2.0, 2.0, yaw)
             bag.write_odometry(Odometry(pose, 0.0, 0.5, t))
-            bag.write_scan(_room_scan(pose, t))
+            scan = _room_scan(pose, t)
+            if scan_nan:  # a laser that returned nothing usable
+                scan = replace(scan, ranges=np.full_like(scan.ranges, np.nan))
+            bag.write_scan(scan)
             if k % 3 == 0 or k % 9 == 0:
                 bag.write_frame(_frame(yaw, t))
         bag.write_odometry(Odometry(Pose2D(2.0, 2.0, 0.0), 0.0, 0.0, t + 0.1))
+
+
+def test_a_robot_bag_without_place_events_gives_its_turn_in_place(tmp_path: Path) -> None:
+    _turn_bag(tmp_path / "robot")
     classifier = FakeClassifier()
     report = replay_bag(tmp_path / "robot", tmp_path / "out", classifier=classifier).report
     assert report["places_from"] == "turns"
     assert report["places"] == 1 and classifier.calls == 1 and report["labels"] == ["office"]
     assert report["scans_integrated"] == 80
     assert (tmp_path / "out" / "places" / "000" / "view_7.png").is_file()
+
+
+def test_a_place_where_no_scan_mapped_anything_is_counted_and_the_maps_written(
+    tmp_path: Path,
+) -> None:
+    _turn_bag(tmp_path / "nan", scan_nan=True)
+    report = replay_bag(tmp_path / "nan", tmp_path / "out", classifier=FakeClassifier()).report
+    assert report["places"] == 0 and report["problems"][INCOMPLETE_PLACE] == 1
+    assert any("outside the map" in line for line in report["problem_lines"])
+    assert (tmp_path / "out" / "report.json").is_file()
 
 
 def test_topics_file_renames_and_bad_keys_are_one_line(tmp_path: Path) -> None:
