@@ -47,6 +47,12 @@ def test_two_rooms_split_at_the_door() -> None:
     assert labels[50, 30] != labels[50, 150]
 
 
+def test_an_empty_grid_has_no_rooms() -> None:
+    for shape in ((0, 0), (3, 0)):  # a growing grid before its first scan
+        rooms = segment_rooms(np.zeros(shape, dtype=bool), 0.05)
+        assert rooms.shape == shape and rooms.dtype == np.int32
+
+
 def test_small_room_off_a_corridor_is_its_own_room() -> None:
     # A 2 m x 10 m corridor and, behind a 0.1 m wall and a 0.8 m door, a 2.0 m x 2.4 m
     # washroom: its core beyond the door's half width is under 2 m², yet it is a room.
