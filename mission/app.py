@@ -48,19 +48,24 @@ def run_sim_mission(
     progress: TextIO | None = sys.stderr,
     resume: bool = False,
     record: bool = False,
+    on_start: Callable[[], None] | None = None,
 ) -> dict[str, Any]:
     """Explore `mission.world` and write every output into `out_dir`; returns the report.
 
     With `resume`, continue the mission whose state the last finished place left in
     `out_dir` (maps, places, robot, time), as if it had never stopped. With `record`, the
-    mission is also written as a rosbag2 folder `out_dir/bag` (mission.recording)."""
+    mission is also written as a rosbag2 folder `out_dir/bag` (mission.recording).
+    `on_start` is called once the world, the model and any saved state have loaded, before
+    anything is written: a mission refused for its input leaves `out_dir` as it was."""
     from perception.classifier.shipped_model import shipped_model_path
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    log = mission_log(out_dir, "mission")
     world = load_world(mission.world, mission.seed)
     classifier = PlaceClassifier(mission.model or shipped_model_path(), runtime=mission.runtime)
     state = load_state(out_dir, mission.params.occupancy) if resume else None
+    if on_start is not None:
+        on_start()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log = mission_log(out_dir, "mission")
     trace = CoverageTrace()
     if state is not None:
         trace.times_s, trace.coverage = list(state.trace_times_s), list(state.trace_coverage)

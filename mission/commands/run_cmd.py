@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
@@ -59,7 +60,31 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     run.add_argument(
         "--record", action="store_true", help="also write the mission as a rosbag2 folder DIR/bag"
     )
+    run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the mission already in --out (refused without it)",
+    )
     run.set_defaults(func=_run)
+
+
+def check_new_out(out: Path, overwrite: bool) -> None:
+    """UsageError unless `out` can take a new mission: missing, empty, or (with `overwrite`) a
+    mission's folder (it has config.yaml). Another mission's places are never mixed in, and a
+    folder that holds something else is never replaced."""
+    from mission.errors import UsageError
+
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {str(out)!r} is a file, not a folder")
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    if not (out / "config.yaml").is_file():
+        raise UsageError(f"--out {str(out)!r} is not empty and holds no mission: give a new folder")
+    if not overwrite:
+        raise UsageError(
+            f"--out {str(out)!r} holds a mission: --resume {str(out)!r} continues it, "
+            "--overwrite replaces it"
+        )
 
 
 def effective_mission(args: argparse.Namespace) -> Any:
@@ -104,9 +129,18 @@ def _run(args: argparse.Namespace) -> int:
     if mission.model is not None and not mission.model.is_file():
         raise UsageError(f"model {str(mission.model)!r} does not exist")
     out = Path(args.resume or args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_config_atomic(out / "config.yaml", mission)
-    report = run_sim_mission(mission, out, resume=bool(args.resume), record=args.record)
+    if not args.resume:
+        check_new_out(out, args.overwrite)
+
+    def start() -> None:  # the world and the model are good: now the folder may change
+        if not args.resume and args.overwrite and (out / "config.yaml").is_file():
+            shutil.rmtree(out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_config_atomic(out / "config.yaml", mission)
+
+    report = run_sim_mission(
+        mission, out, resume=bool(args.resume), record=args.record, on_start=start
+    )
     summary = {
         k: report[k]
         for k in (

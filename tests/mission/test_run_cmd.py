@@ -172,6 +172,37 @@ def test_resume_of_a_folder_without_a_mission_is_one_line(tmp_path: Path) -> Non
     assert len([line for line in done.stderr.splitlines() if line.strip()]) == 1
 
 
+def test_an_existing_mission_is_never_mixed_with_a_new_one_nor_changed_by_a_refusal(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "--world", "office:3", "--max-sim-time", "25", "--out", str(out)]) == 0
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    capsys.readouterr()
+    refused = {
+        "holds a mission: --resume": ["--world", "office:5"],  # no --overwrite
+        "office seed -1": ["--world", "office:-1", "--overwrite"],  # a bad world
+        "does not exist": ["--model", str(tmp_path / "none.safetensors"), "--overwrite"],
+    }
+    for expected, flags in refused.items():
+        assert main(["run", "--max-sim-time", "10", "--out", str(out), *flags]) == 1
+        err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+        assert len(err) == 1 and expected in err[0], err
+        after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+        assert after == before  # config.yaml, places, state: all as they were
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    assert main(["run", "--out", str(tmp_path / "other"), "--overwrite"]) == 1
+    assert "holds no mission" in capsys.readouterr().err
+    assert (tmp_path / "other" / "notes.txt").read_text() == "mine"
+    # --overwrite replaces the whole mission: none of the old places stay beside the new
+    assert main(["run", "--world", "office:5", "--max-sim-time", "12", "--out", str(out),
+                 "--overwrite"]) == 0  # fmt: skip
+    report = json.loads((out / "report.json").read_text())
+    assert report["places"] == len(list((out / "places").iterdir()))
+    assert "office:5" in (out / "config.yaml").read_text()
+
+
 @pytest.mark.parametrize("damage", ["empty", "truncated", "other world"])
 def test_resume_of_a_damaged_or_mismatched_mission_is_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], damage: str
