@@ -443,6 +443,11 @@ def _prepare_out_dir(options: BuildOptions) -> set[str]:
                 f"--out {str(out)!r} exists and is not empty; give --overwrite to replace it "
                 "or --resume to continue it"
             )
+        if not (identity_file.is_file() or (out / MANIFEST).is_file()):
+            raise DatasetBuildError(
+                f"--overwrite: {str(out)!r} holds no data set ({_BUILD_FILE} or {MANIFEST}); "
+                "it is not replaced"
+            )
         shutil.rmtree(out)
     (out / "places").mkdir(parents=True, exist_ok=True)
     identity_file.write_text(json.dumps(options.identity(), indent=2) + "\n")
@@ -450,8 +455,9 @@ def _prepare_out_dir(options: BuildOptions) -> set[str]:
 
 
 def _done_places(out: Path) -> set[str]:
-    """Place ids of an interrupted build whose folder and manifest line are complete; the
-    manifest is rewritten with only those lines (a line cut by the interruption goes)."""
+    """Place ids of an interrupted build whose manifest line and every file it names are
+    there; the manifest is rewritten with only those lines (a line cut by the interruption
+    goes, and so does a place with a file missing: it is rendered again)."""
     manifest = out / MANIFEST
     if not manifest.is_file():
         return set()
@@ -459,10 +465,12 @@ def _done_places(out: Path) -> set[str]:
     # a damaged line (bad bytes included) fails to parse, and its place is rendered again
     for line in manifest.read_text(encoding="utf-8", errors="replace").splitlines():
         try:
-            place_id = str(json.loads(line)["place_id"])
+            record = json.loads(line)
+            place_id = str(record["place_id"])
+            files = [*record["views"], *record["depths"], record["panorama"], record["scan"]]
         except (json.JSONDecodeError, KeyError, TypeError):
             continue  # its place is rendered again
-        if (out / "places" / place_id).is_dir():
+        if all((out / str(f)).is_file() for f in files):
             done[place_id] = line
     tmp = manifest.with_name(manifest.name + ".tmp")
     tmp.write_text("".join(line + "\n" for line in done.values()))

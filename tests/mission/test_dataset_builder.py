@@ -72,13 +72,16 @@ def test_same_set_with_two_workers_and_after_resume(tmp_path: Path) -> None:
     lines = (out / "manifest.jsonl").read_text().splitlines()
     kept = [line for line in lines if '"doorway_0000"' not in line]
     (out / "manifest.jsonl").write_text("\n".join(kept) + '\n{"place_id": "cut')
+    (out / "places" / "office_0001" / "view_4.png").unlink()  # its line is there, a view not
     # and written before --narrow-buildings existed
     identity = json.loads((out / "build.json").read_text())
     assert identity.pop("narrow_buildings") == 0
     (out / "build.json").write_text(json.dumps(identity))
     assert main(["dataset", "build", "--out", str(out), "--resume", *TINY_ARGS]) == 0
     assert (out / "manifest.jsonl").read_bytes() == (data / "manifest.jsonl").read_bytes()
-    assert len(load_manifest(out)) == 16
+    assert len(load_manifest(out)) == 16  # every file of every place there again
+    a = (data / "places" / "office_0001" / "view_4.png").read_bytes()
+    assert (out / "places" / "office_0001" / "view_4.png").read_bytes() == a
 
 
 def test_plan_spreads_places_and_refuses_impossible_counts() -> None:
@@ -187,4 +190,8 @@ def test_existing_folder_is_not_overwritten_silently(
     rc = main(["dataset", "build", "--out", str(tmp_path), "--per-category", "1"])
     assert rc != 0
     assert "--overwrite" in capsys.readouterr().err
+    assert (tmp_path / "keep.txt").read_text() == "mine"
+    # nor replaced by --overwrite when it holds no data set (a mission, say)
+    rc = main(["dataset", "build", "--out", str(tmp_path), "--per-category", "1", "--overwrite"])
+    assert rc != 0 and "holds no data set" in capsys.readouterr().err
     assert (tmp_path / "keep.txt").read_text() == "mine"
