@@ -22,6 +22,7 @@ from mapping.occupancy import OccupancyGrid, OccupancyParams
 from mapping.semantic import PlaceObservation
 from mapping.semantic_map import SemanticMapParams, build_semantic_map
 from mission.errors import UsageError
+from mission.outputs import PLACES_DIR
 
 STATE_FILE = "state.npz"
 
@@ -108,13 +109,15 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
             )
             x, y, yaw, time_s, length, collisions = d["robot"].tolist()
             times, coverage, path_m = d["trace"].tolist()
+            places = int(d["places"])
+            _check_counts(out_dir, places, time_s, length, collisions)
             return MissionState(
                 grid=grid,
                 observations=observations,
                 path=[(float(a), float(b)) for a, b in d["path"].tolist()],
                 start=Pose2D(*d["start"].tolist()),
                 blacklist=Blacklist(radius, expiry, entries, int(max_attempts)),
-                places=int(d["places"]),
+                places=places,
                 pose=Pose2D(x, y, yaw),
                 time_s=time_s,
                 path_length_m=length,
@@ -126,6 +129,19 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
     except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as err:
         # EOFError: an empty file; BadZipFile: a truncated one
         raise UsageError(f"--resume {str(out_dir)!r}: {STATE_FILE} is unreadable: {err}") from err
+
+
+def _check_counts(
+    out_dir: Path, places: int, time_s: float, length_m: float, collisions: float
+) -> None:
+    """ValueError unless the saved counts can be a mission's: none negative or NaN, and the
+    last place they count is on disk (places/NNN)."""
+    values = {"places": places, "time_s": time_s, "path_length_m": length_m}
+    for name, value in {**values, "collisions": collisions}.items():
+        if not value >= 0:  # NaN fails too
+            raise ValueError(f"{name} {value} must be >= 0")
+    if places > 0 and not (out_dir / PLACES_DIR / f"{places - 1:03d}").is_dir():
+        raise ValueError(f"it counts {places} places, but {PLACES_DIR}/{places - 1:03d} is missing")
 
 
 def blackboard_values(

@@ -154,4 +154,8 @@ def _run(args: argparse.Namespace) -> int:
         )
     }
     print(json.dumps(summary))
-    return 0 if report["termination_reason"] != "error" else 1
+    if report["termination_reason"] != "error":
+        return 0
+    reason = str(report.get("error") or "see mission.log").splitlines()[0]
+    print(f"semantic-explorer: error: the mission stopped: {reason}", file=sys.stderr)
+    return 1

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
@@ -162,6 +163,9 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet | PlaceEnsemble, ModelIn
         raise ClassifierError(
             f"model file {str(path)!r} has unknown input mode {info.input_mode!r}"
         )
+    for name, tensor in tensors.items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise ClassifierError(f"model file {str(path)!r} has non-finite values in {name!r}")
     net = _network_for(info, path)
     prefixes = stored_prefixes(net, info)
     expected = {k for k in net.state_dict() if k.startswith(prefixes)}

@@ -203,7 +203,23 @@ def test_an_existing_mission_is_never_mixed_with_a_new_one_nor_changed_by_a_refu
     assert "office:5" in (out / "config.yaml").read_text()
 
 
-@pytest.mark.parametrize("damage", ["empty", "truncated", "other world"])
+def test_a_mission_that_ends_in_error_says_why_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from perception.classifier.classifier import PlaceClassifier
+
+    def broken(self: object, **_: object) -> None:
+        raise RuntimeError("the classifier broke")
+
+    monkeypatch.setattr(PlaceClassifier, "classify", broken)
+    out = tmp_path / "run"
+    assert main(["run", "--world", "office:3", "--max-sim-time", "30", "--out", str(out)]) == 1
+    err = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(err) == 1 and "the mission stopped" in err[0] and "classifier broke" in err[0]
+    assert json.loads((out / "report.json").read_text())["termination_reason"] == "error"
+
+
+@pytest.mark.parametrize("damage", ["empty", "truncated", "other world", "counts"])
 def test_resume_of_a_damaged_or_mismatched_mission_is_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], damage: str
 ) -> None:
@@ -217,6 +233,12 @@ def test_resume_of_a_damaged_or_mismatched_mission_is_one_line(
     elif damage == "truncated":
         state.write_bytes(state.read_bytes()[:500])
         expected = "state.npz is unreadable"
+    elif damage == "counts":  # more places than there are on disk
+        with np.load(state) as d:
+            saved = {k: d[k] for k in d.files}
+        saved["places"] = np.array(999)
+        np.savez(state, **saved)
+        expected = "counts 999 places, but places/998 is missing"
     else:
         flags, expected = ["--world", "office:5"], "--world office:5: --resume continues"
     kept = sorted(p.name for p in (out / "places").iterdir())

@@ -153,6 +153,25 @@ def test_a_checkpoint_with_unusable_preprocessing_is_refused_by_name(
         load_checkpoint(path)
 
 
+def test_a_checkpoint_with_nan_weights_is_refused_by_name(tmp_path: Path) -> None:
+    from safetensors.torch import save_file
+
+    path = tmp_path / "nan.safetensors"
+    meta = {
+        "format": "semantic-explorer/place-classifier/1",
+        "arch": "mobilenet_v2",
+        "input_mode": "views",
+        "classes": json.dumps(list(CATEGORIES)),
+        "preprocessing": json.dumps({"input_size": 224, "mean": [0.5] * 3, "std": [0.5] * 3}),
+        "head_only": "true",
+    }
+    weight = torch.zeros(8, 1280)
+    weight[3, 7] = float("nan")
+    save_file({"head.weight": weight, "head.bias": torch.zeros(8)}, str(path), meta)
+    with pytest.raises(ClassifierError, match="non-finite values in 'head.weight'"):
+        load_checkpoint(path)
+
+
 def test_unknown_architecture_is_named() -> None:
     with pytest.raises(ClassifierError, match="unknown architecture 'resnet'"):
         PlaceNet("resnet", 8, pretrained=False)
