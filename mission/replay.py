@@ -272,6 +272,8 @@ class Replay:
         self.depth: dict[int, np.ndarray] = {}
         self.intrinsics: CameraIntrinsics | None = None
         self.turns = TurnDetector(turn or TurnParams()) if find_turns else None
+        self.indices: set[int] = set()
+        """The indices of the places written (places/NNN)."""
         self.last_scan_ns: int | None = None
         self.scans = 0
         self.path_m = 0.0
@@ -474,6 +476,12 @@ class Replay:
             )
             return
         views = [(s, self.colour[s]) for s in stamps]
+        if index in self.indices:  # never over another place's folder
+            free = max(self.indices) + 1
+            self.problems.add(
+                INVALID, topic, f"place event index {index} was used before: written as {free}"
+            )
+            index = free
         self._place(index, pose, views, yaws, float(doc.get("stamp_s", stamps[-1] * 1e-9)))
 
     def _turn_image(self, m: BagMessage) -> None:
@@ -542,6 +550,7 @@ class Replay:
             stamp_s=stamp_s,
         )
         self.outputs.place_observed(place, self.snapshot())
+        self.indices.add(index)
 
     # ------------------------------------------------------------------ end
     def snapshot(self) -> dict[str, Any]:

@@ -95,5 +95,30 @@ def test_replay_rebuilds_the_grid_cell_for_cell_and_the_labels(
     assert (tmp_path / "replay" / "map.pgm").read_bytes() == (recorded / "map.pgm").read_bytes()
 
 
+def test_a_place_event_that_reuses_an_index_never_overwrites_a_place(
+    recorded: Path, tmp_path: Path
+) -> None:
+    from rosbags.rosbag2 import Reader, Writer
+
+    ts = conv.typestore_for()
+    copy = tmp_path / "bag"
+    with Reader(recorded / "bag") as src, Writer(copy, version=9) as dst:
+        out = {c.id: dst.add_connection(c.topic, c.msgtype, typestore=ts) for c in src.connections}
+        for c, stamp, data in src.messages():
+            if c.topic == BagTopics().place:  # every place event says index 0
+                msg = ts.deserialize_cdr(data, c.msgtype)
+                doc = json.loads(msg.data)
+                doc["index"] = 0
+                msg.data = json.dumps(doc)
+                data = ts.serialize_cdr(msg, c.msgtype)
+            dst.write(out[c.id], stamp, data)
+    live = sorted(p.name for p in (recorded / "places").iterdir())
+    assert len(live) >= 2
+    report = replay_bag(copy, tmp_path / "replay").report
+    assert sorted(p.name for p in (tmp_path / "replay" / "places").iterdir()) == live
+    assert report["places"] == len(live) and report["problems"]["invalid"] == len(live) - 1
+    assert any("index 0 was used before: written as 1" in line for line in report["problem_lines"])
+
+
 def test_record_with_resume_is_refused(recorded: Path) -> None:
     assert main(["run", "--resume", str(recorded), "--record"]) == 1
