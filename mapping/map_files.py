@@ -21,6 +21,7 @@ import yaml
 from mapping.errors import MapFileError
 from mapping.geometry import GridGeometry
 from mapping.occupancy import OccupancyGrid, OccupancyParams
+from perception.yaml_io import safe_load
 
 FREE_PIXEL = 254
 OCCUPIED_PIXEL = 0
@@ -149,7 +150,7 @@ def load_map(yaml_path: str | os.PathLike[str]) -> MapFile:
     """Read a map_server YAML and its image (PGM or PNG, 8-bit grey or colour averaged)."""
     path = Path(yaml_path)
     try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+        doc = safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
         raise MapFileError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from err
     except (OSError, UnicodeDecodeError) as err:

@@ -23,6 +23,7 @@ from mapping.frontiers import STRATEGIES
 from mapping.occupancy import MISSION_RESOLUTION_M
 from mission.app import SimMission
 from mission.errors import UsageError
+from perception.yaml_io import safe_load
 
 MISSION_SECTION = "mission"
 TREE_SECTION = "tree"
@@ -277,7 +278,7 @@ def load_config(path: str | Path, base: SimMission | None = None) -> SimMission:
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError(f"config file {str(path)!r} cannot be read: {err}") from err
     try:
-        document = yaml.safe_load(text)
+        document = safe_load(text)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

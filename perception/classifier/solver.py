@@ -9,6 +9,7 @@ from pathlib import Path
 import yaml
 
 from perception.errors import ClassifierError
+from perception.yaml_io import safe_load
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class SolverConfig:
         """Read a solver YAML; unknown keys and wrong types are errors naming the key."""
         path = Path(path)
         try:
-            raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+            raw = safe_load(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
             raise ClassifierError(f"solver file {str(path)!r} is unreadable: {err}") from err
         if not isinstance(raw, dict):

@@ -28,6 +28,13 @@ def test_the_papers_solver_file_holds_the_papers_numbers() -> None:
     )
 
 
+def test_a_solver_file_may_write_its_rates_as_caffe_does(tmp_path: Path) -> None:
+    path = tmp_path / "solver.yaml"
+    path.write_text("base_lr: 1e-3\nweight_decay: 5e-4\n")  # no dot: YAML 1.1 strings
+    s = SolverConfig.from_yaml(path)
+    assert (s.base_lr, s.weight_decay) == (0.001, 0.0005)
+
+
 def test_step_policy_divides_by_ten_every_stepsize() -> None:
     s = SolverConfig(base_lr=0.01, stepsize=100)
     assert s.learning_rate(0) == 0.01 and s.learning_rate(99) == 0.01

@@ -29,6 +29,7 @@ from mission.backends.ros2 import conversions as conv
 from mission.backends.ros2.errors import Ros2Error
 from perception.categories import CATEGORIES
 from perception.sensors import CameraMount, DepthFrame, LaserScan, RgbdFrame
+from perception.yaml_io import safe_load
 
 Publish = Callable[[str, str, Any], None]
 """publish(topic, msgtype, message of the rosbags typestore)."""
@@ -110,7 +111,7 @@ def load_params(path: str | Path, node_name: str = "semantic_explorer") -> NodeP
     `topics.NAME`); Ros2Error naming the file and the key for anything unknown or wrong."""
     src = Path(path)
     try:
-        document = yaml.safe_load(src.read_text(encoding="utf-8")) or {}
+        document = safe_load(src.read_text(encoding="utf-8")) or {}
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise Ros2Error(f"params {src}: cannot read it ({err})") from err
     try:
