@@ -18,6 +18,10 @@ from mapping.distance import distance_to_false
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 
+MAX_ROBOT_RADIUS_M = 0.6
+"""The widest base [m] the costmap takes: one that still fits the 1.2 m doors of a building
+(0.8 m doors need ≤ 0.4 m)."""
+
 
 @dataclass(frozen=True)
 class CostmapParams:
@@ -56,6 +60,11 @@ class CostmapParams:
                 raise MappingError(f"{name} {value} must be finite and ≥ 0")
         if not (math.isfinite(self.wall_cost_decay_m) and self.wall_cost_decay_m > 0.0):
             raise MappingError(f"wall_cost_decay_m {self.wall_cost_decay_m} must be > 0")
+        if not 0.0 < self.robot_radius_m <= MAX_ROBOT_RADIUS_M:
+            raise MappingError(
+                f"robot_radius_m {self.robot_radius_m} must be in (0, {MAX_ROBOT_RADIUS_M}] m: "
+                "an indoor base that passes doors"
+            )
 
     @property
     def inflation_radius_m(self) -> float:

@@ -65,6 +65,10 @@ class FrontierParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"frontier parameter {name} {value} must be finite and ≥ 0")
+        if not self.sensor_range_m > 0.0:  # no gain anywhere: the mission would end at once
+            raise MappingError(
+                f"frontier parameter sensor_range_m {self.sensor_range_m} must be > 0"
+            )
 
 
 @dataclass(frozen=True, eq=False)

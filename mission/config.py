@@ -45,7 +45,7 @@ def _non_negative(v: Any) -> bool:
 # refused deep inside a run); the dataclasses' own checks run on top of these.
 _CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "mission.seed": (_non_negative, "must be ≥ 0"),
-    "mission.dt_s": (_positive, "must be > 0"),
+    "mission.dt_s": (lambda v: 0 < v <= 1.0, "must be in (0, 1] s: the robot senses once a tick"),
     "mission.max_sim_time_s": (_positive, "must be > 0"),
     "mission.coverage_every_s": (_positive, "must be > 0"),
     "mission.runtime": (lambda v: v in ("onnx", "torch"), "must be 'onnx' or 'torch'"),

@@ -58,6 +58,9 @@ def test_bad_inputs_name_the_value() -> None:
         build_costmap(np.zeros((3, 3), bool), unk, GEO)
     with pytest.raises(MappingError, match="-1"):
         CostmapParams(robot_radius_m=-1)
+    for radius in (0.0, 50.0):  # a point, or a base no door lets through
+        with pytest.raises(MappingError, match=f"robot_radius_m {radius} must be in"):
+            CostmapParams(robot_radius_m=radius)
     with pytest.raises(MappingError, match="nan"):
         CostmapParams(wall_cost_decay_m=math.nan)
 

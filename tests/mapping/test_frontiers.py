@@ -202,6 +202,8 @@ def test_utility_asks_more_gain_of_a_farther_frontier() -> None:
     assert [s.frontier.goal_xy_m for s in kept] == [near.frontier.goal_xy_m]
     with pytest.raises(MappingError, match="min_gain_per_m -1"):
         FrontierParams(min_gain_per_m=-1)
+    with pytest.raises(MappingError, match="sensor_range_m 0.0 must be > 0"):
+        FrontierParams(sensor_range_m=0.0)
 
 
 def _scored(x: float, score: float) -> ScoredFrontier:
