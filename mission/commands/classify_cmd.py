@@ -127,16 +127,21 @@ def _classify_data(classifier: object, data: Path, out: Path) -> int:
     from perception.classifier.classifier import PlaceClassifier
     from perception.classifier.dataset import load_manifest, read_rgb
     from perception.classifier.evaluation import confusion, per_category_accuracy
+    from perception.classifier.preprocess import check_image
 
     assert isinstance(classifier, PlaceClassifier)
     records = load_manifest(data)
     mode = classifier.info.input_mode
     true, pred, lines = [], [], []
     for record in tqdm(records, desc="classify", unit="place", file=sys.stderr):
+        paths = record.views if mode in ("views", "views_pooled") else (record.panorama,)
+        images = [read_rgb(path) for path in paths]
+        for path, image in zip(paths, images, strict=True):  # named by file
+            check_image(image, str(path))
         if mode in ("views", "views_pooled"):
-            result = classifier.classify(views=[read_rgb(v) for v in record.views])
+            result = classifier.classify(views=images)
         else:
-            result = classifier.classify(panorama=read_rgb(record.panorama))
+            result = classifier.classify(panorama=images[0])
         true.append(record.label)
         pred.append(CATEGORIES.index(result.label))
         lines.append(

@@ -22,7 +22,7 @@ import torch
 from perception.categories import CATEGORIES
 from perception.classifier.backbones import ARCHITECTURES, Backbone, PooledHead
 from perception.classifier.dataset import PlaceRecord, read_rgb
-from perception.classifier.preprocess import to_batch
+from perception.classifier.preprocess import check_image, to_batch
 from perception.classifier.solver import SolverConfig
 from perception.classifier.training import TrainingCurves, augmented_copies, train_head
 from perception.errors import ClassifierError
@@ -116,6 +116,8 @@ def place_features(
         if len(paths) != n_views:
             raise ClassifierError(f"place {record.place_id} has {len(paths)} images, not {n_views}")
         images = [read_rgb(path) for path in paths]
+        for path, image in zip(paths, images, strict=True):  # named by file, before any copy
+            check_image(image, str(path))
         rng = np.random.default_rng([seed, p])
         x = to_batch(augmented_copies(images, copies, rng), prep)
         with torch.inference_mode():

@@ -4,6 +4,7 @@ summary.json; the shipped model names most places of a fresh simulator set; bad 
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -18,6 +19,8 @@ from perception.categories import CATEGORIES
 from perception.classifier.classifier import PlaceClassifier
 from perception.classifier.shipped_model import shipped_model_path
 from perception.errors import ClassifierError
+
+PROGRESS = re.compile(r"^([\w ]+: +\d+%\||\s*$)")  # a progress bar, or blank
 
 
 def _place(name: str = "office_0000") -> Path:
@@ -135,6 +138,7 @@ def _other_classes(model: Path, out: Path) -> Path:
         "missing data file",
         "threads",
         "plot format",
+        "black view in a data set",
     ],
 )
 def test_bad_input_gives_one_line(
@@ -161,6 +165,12 @@ def test_bad_input_gives_one_line(
     elif problem == "classes":
         model = str(_other_classes(tiny_model(), tmp_path / "other.safetensors"))
         expected = "kitchen"
+    elif problem == "black view in a data set":
+        data = tmp_path / "data"
+        shutil.copytree(tiny_place_set(), data, ignore=shutil.ignore_patterns("cache"))
+        cv2.imwrite(str(data / "places" / "office_0001" / "view_2.png"), np.zeros((8, 8, 3)))
+        target = ["--data", str(data), "--out", str(tmp_path / "o")]
+        expected = "office_0001/view_2.png is all black"
     elif problem == "threads":
         target, expected = [str(place), "--threads", "100000"], "--threads 100000 must be 1..256"
     elif problem == "plot format":
@@ -171,6 +181,7 @@ def test_bad_input_gives_one_line(
         (data / "places" / "water_room_0001" / "scan.npz").unlink()
         target, expected = ["--data", str(data), "--out", str(tmp_path / "o")], "missing file"
     rc = main(["classify", *target, "--model", model])
-    err = capsys.readouterr().err.strip().splitlines()
+    # progress bars (`classify: 40%|…`) may come first: the error is then the one other line
+    err = [e for e in capsys.readouterr().err.strip().splitlines() if not PROGRESS.match(e)]
     assert rc != 0
     assert len(err) == 1 and err[0].startswith("semantic-explorer: error:") and expected in err[0]

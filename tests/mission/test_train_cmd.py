@@ -4,9 +4,12 @@ that loads, and its curves; bad input gives one line."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 from _place_set import tiny_model, tiny_place_set
 
@@ -14,6 +17,8 @@ from mission.cli import main
 from mission.commands.train_cmd import curves_path, split_places
 from perception.categories import CATEGORIES
 from perception.classifier.checkpoint import load_checkpoint
+
+PROGRESS = re.compile(r"^([\w ]+: +\d+%\||\s*$)")  # a progress bar, or blank
 
 
 def test_head_on_frozen_features_writes_a_small_loadable_checkpoint() -> None:
@@ -74,7 +79,15 @@ def _copy_without_a_view(tmp_path: Path) -> Path:
 
 @pytest.mark.parametrize(
     "problem",
-    ["missing view", "bad suffix", "bad fraction", "no data", "negative seed", "unwritable out"],
+    [
+        "missing view",
+        "black view",
+        "bad suffix",
+        "bad fraction",
+        "no data",
+        "negative seed",
+        "unwritable out",
+    ],
 )
 def test_bad_input_gives_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], problem: str
@@ -82,6 +95,7 @@ def test_bad_input_gives_one_line(
     data, out, extra = str(tiny_place_set()), str(tmp_path / "m.safetensors"), []
     expected = {
         "missing view": "missing file",
+        "black view": "view_5.png is all black",
         "bad suffix": "must end in .safetensors",
         "bad fraction": "--val-fraction 1.5",
         "no data": "has no manifest.jsonl",
@@ -90,6 +104,12 @@ def test_bad_input_gives_one_line(
     }[problem]
     if problem == "missing view":
         data = str(_copy_without_a_view(tmp_path))
+    elif problem == "black view":
+        dst = tmp_path / "black"
+        shutil.copytree(tiny_place_set(), dst, ignore=shutil.ignore_patterns("cache"))
+        first = json.loads((dst / "manifest.jsonl").read_text().splitlines()[0])
+        cv2.imwrite(str(dst / first["views"][5]), np.zeros((120, 160, 3), np.uint8))
+        data = str(dst)
     elif problem == "bad suffix":
         out = str(tmp_path / "m.pt")
     elif problem == "bad fraction":
@@ -115,7 +135,8 @@ def test_bad_input_gives_one_line(
             *extra,
         ]
     )
-    err = capsys.readouterr().err.strip().splitlines()
+    # progress bars (`classify: 40%|…`) may come first: the error is then the one other line
+    err = [e for e in capsys.readouterr().err.strip().splitlines() if not PROGRESS.match(e)]
     assert rc != 0
     assert err[-1].startswith("semantic-explorer: error:") and expected in err[-1]
 
