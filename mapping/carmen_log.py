@@ -22,7 +22,7 @@ from typing import IO
 
 import numpy as np
 
-from mapping.errors import LogFormatError
+from mapping.errors import GridError, LogFormatError
 from mapping.geometry import Pose2D
 from mapping.occupancy import OccupancyGrid, OccupancyParams
 from perception.sensors import LaserScan
@@ -180,10 +180,13 @@ def map_log(
     """
     grid = OccupancyGrid.growing(resolution_m, params)
     for record in log.scans:
-        grid.update(
-            record.scan,
-            record.pose,
-            max_range_m=max_range_m,
-            no_return_clear_m=no_return_clear_m,
-        )
+        try:
+            grid.update(
+                record.scan,
+                record.pose,
+                max_range_m=max_range_m,
+                no_return_clear_m=no_return_clear_m,
+            )
+        except GridError as err:  # a pose far off the rest: say which record
+            raise GridError(f"{log.path}: line {record.line}: {err}") from err
     return grid

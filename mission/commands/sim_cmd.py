@@ -39,8 +39,13 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
+MIN_IMAGE_PX, MAX_IMAGE_PX = 16, 4096
+"""The image sizes `sim capture` renders (an off-screen buffer larger than this fails)."""
+
+
 def _capture(args: argparse.Namespace) -> int:
     from mission.backends.sim.render_gl import choose_gl_backend
+    from mission.errors import UsageError
 
     choose_gl_backend()  # fail on an unusable MUJOCO_GL before building the world
     from mission.backends.sim.capture import capture_views
@@ -49,6 +54,9 @@ def _capture(args: argparse.Namespace) -> int:
 
     if (args.x is None) != (args.y is None):
         raise PositionError("give both --x and --y, or neither for the start pose")
+    for flag, value in (("--width", args.width), ("--height", args.height)):
+        if not MIN_IMAGE_PX <= value <= MAX_IMAGE_PX:
+            raise UsageError(f"{flag} {value} must be {MIN_IMAGE_PX}..{MAX_IMAGE_PX} px")
     world = load_world(args.world)
     x = world.start.x_m if args.x is None else args.x
     y = world.start.y_m if args.y is None else args.y

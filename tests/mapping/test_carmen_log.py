@@ -11,7 +11,7 @@ import pytest
 from scipy import ndimage
 
 from mapping.carmen_log import map_log, read_carmen_log
-from mapping.errors import LogFormatError
+from mapping.errors import GridError, LogFormatError
 from mapping.geometry import Pose2D
 from mapping.occupancy import OccupancyGrid
 
@@ -151,3 +151,10 @@ def test_intel_loop_closes(intel) -> None:  # noqa: ANN001
     agree = _endpoint_agreement(first, late)
     assert agree >= 0.85
     assert _endpoint_agreement(first, late, shift_m=0.3) < agree - 0.3
+
+
+def test_a_pose_far_off_the_rest_is_named_by_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "far.log"
+    path.write_text(_flaser([2.0] * 180) + _flaser([2.0] * 180, pose=(1e6, 2.0, 0.0)))
+    with pytest.raises(GridError, match=r"far\.log: line 2: growing to"):
+        map_log(read_carmen_log(path))

@@ -145,3 +145,12 @@ def test_cli_wants_both_coordinates(tmp_path: Path, capsys: pytest.CaptureFixtur
 
     assert main(["sim", "capture", "--x", "1.0", "--out", str(tmp_path)]) != 0
     assert "--x and --y" in capsys.readouterr().err
+
+
+def test_cli_refuses_an_image_size_it_cannot_render(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from mission.cli import main
+
+    assert main(["sim", "capture", "--width", "100000", "--out", str(tmp_path)]) != 0
+    assert "--width 100000 must be 16..4096 px" in capsys.readouterr().err
