@@ -226,6 +226,11 @@ def build_floorplan(path: str | Path, seed: int = 0) -> World:
     geometry = GridGeometry(CELL_M, 0.0, 0.0, width, height)
     doors, openings = _doors_from_lines(candidate_lines, room_labels, geometry)
     floor = (room_labels > 0) | openings
+    if floor[0].any() or floor[-1].any() or floor[:, 0].any() or floor[:, -1].any():
+        raise WorldSpecError(
+            f"floor plan {str(plan_path)!r} has floor on its edge: the building needs walls "
+            "(or unknown grey) all round it"
+        )
     # walls: every non-floor region enclosed by floor, plus a band of the outside around it
     not_floor = ~floor
     regions, _ = ndimage.label(not_floor, structure=_S8)

@@ -116,3 +116,11 @@ def test_bad_input_names_the_file(tmp_path: Path, shared_data: Path) -> None:
     cv2.imwrite(str(tmp_path / "plan_gt_segmentation.png"), np.full((21, 30), 255, np.uint8))
     with pytest.raises(WorldSpecError, match="30x21"):
         build_floorplan(plan)
+
+
+def test_a_plan_whose_floor_reaches_its_edge_is_refused(tmp_path: Path) -> None:
+    plan = tmp_path / "white.png"  # all floor: no wall round the building
+    cv2.imwrite(str(plan), np.full((40, 60), 255, np.uint8))
+    cv2.imwrite(str(tmp_path / "white_gt_segmentation.png"), np.full((40, 60), 255, np.uint8))
+    with pytest.raises(WorldSpecError, match="white.png' has floor on its edge"):
+        build_floorplan(plan)
