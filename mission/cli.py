@@ -4,7 +4,9 @@ into one line on stderr and a non-zero exit code."""
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from mapping.errors import MappingError
@@ -58,10 +60,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script; returns the process exit code."""
+    """Entry point of the console script; returns the process exit code. SIGTERM (what
+    `kill`, systemd and ros2 launch send) stops a command as Ctrl-C does: what was recorded
+    is written out (maps, places, the bag's metadata) before it exits with 130."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _interrupt) if main_thread else None
     try:
         return int(args.func(args) or EXIT_OK)
     except KeyboardInterrupt:
@@ -71,6 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(err).splitlines()[0] if str(err) else type(err).__name__
         print(f"semantic-explorer: error: {message}", file=sys.stderr)
         return EXIT_ERROR
+    finally:
+        if main_thread:  # a caller's own handler (pytest's, say) back in place
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -120,5 +120,29 @@ def test_a_place_event_that_reuses_an_index_never_overwrites_a_place(
     assert any("index 0 was used before: written as 1" in line for line in report["problem_lines"])
 
 
+def test_a_recording_stopped_by_sigterm_keeps_its_places_and_a_readable_bag(
+    tmp_path: Path,
+) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "mission.cli", "run", "--world", "office:3", "--out", str(out),
+           "--max-sim-time", "600", "--record"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "places" / "001").is_dir() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)  # what kill, systemd and ros2 launch send
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted" in err
+    assert (out / "bag" / "metadata.yaml").is_file()  # written when the bag was closed
+    places = sorted(p.name for p in (out / "places").iterdir())
+    report = replay_bag(out / "bag", tmp_path / "replay").report
+    assert len(places) >= 2 and report["places"] >= len(places)
+
+
 def test_record_with_resume_is_refused(recorded: Path) -> None:
     assert main(["run", "--resume", str(recorded), "--record"]) == 1
