@@ -19,8 +19,8 @@ from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 
 MAX_ROBOT_RADIUS_M = 0.6
-"""The widest base [m] the costmap takes: one that still fits the 1.2 m doors of a building
-(0.8 m doors need ≤ 0.4 m)."""
+"""The largest base radius [m] the costmap takes: beyond it no door of a building lets the
+robot through (a 1.2 m door needs radius + inflation margin < 0.6 m)."""
 
 
 @dataclass(frozen=True)

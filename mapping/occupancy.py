@@ -120,11 +120,7 @@ class OccupancyGrid:
 
     @staticmethod
     def growing(resolution_m: float = 0.05, params: OccupancyParams | None = None) -> OccupancyGrid:
-        """An empty grid (0 × 0 cells) that grows as scans see new space; GridError unless
-        `resolution_m` [m] lies in MISSION_RESOLUTION_M."""
-        low, high = MISSION_RESOLUTION_M
-        if not low <= resolution_m <= high:
-            raise GridError(f"grid resolution {resolution_m} m must be in {low}..{high} m")
+        """An empty grid (0 × 0 cells) that grows as scans see new space."""
         return OccupancyGrid(GridGeometry(resolution_m, 0.0, 0.0, 0, 0), params=params, grows=True)
 
     @staticmethod

@@ -82,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"semantic-explorer: error: {message}", file=sys.stderr)
         return EXIT_ERROR
     finally:
-        if main_thread:  # a caller's own handler (pytest's, say) back in place
+        if previous is not None:  # a caller's own handler back in place (None: one set in C)
             signal.signal(signal.SIGTERM, previous)
 
 

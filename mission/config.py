@@ -23,7 +23,7 @@ from mapping.frontiers import STRATEGIES
 from mapping.occupancy import MISSION_RESOLUTION_M
 from mission.app import SimMission
 from mission.errors import UsageError
-from perception.yaml_io import safe_load
+from perception.yaml_io import Dumper, safe_load
 
 MISSION_SECTION = "mission"
 TREE_SECTION = "tree"
@@ -120,7 +120,7 @@ def mission_to_dict(mission: SimMission) -> dict[str, Any]:
     return doc
 
 
-class _Dumper(yaml.SafeDumper):
+class _Dumper(Dumper):
     """Sections as blocks, lists (pairs like a band [low, high]) on one line."""
 
 
@@ -129,13 +129,16 @@ _Dumper.add_representer(
 )
 
 
+CONFIG_HEADER = (
+    "# semantic-explorer mission config: every key is optional; a missing key keeps its\n"
+    "# default. Units are in the names (_m metres, _s seconds, _rad radians, _mps m/s).\n"
+)
+"""How every config that `config_to_yaml` writes begins (it marks a run's folder)."""
+
+
 def config_to_yaml(mission: SimMission) -> str:
     """Every parameter of `mission` as a YAML config that `load_config` reads back equal."""
-    header = (
-        "# semantic-explorer mission config: every key is optional; a missing key keeps its\n"
-        "# default. Units are in the names (_m metres, _s seconds, _rad radians, _mps m/s).\n"
-    )
-    return header + yaml.dump(
+    return CONFIG_HEADER + yaml.dump(
         mission_to_dict(mission), Dumper=_Dumper, sort_keys=False, allow_unicode=True
     )
 

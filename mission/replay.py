@@ -26,6 +26,7 @@ import logging
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, TextIO
@@ -274,6 +275,8 @@ class Replay:
         self.turns = TurnDetector(turn or TurnParams()) if find_turns else None
         self.indices: set[int] = set()
         """The indices of the places written (places/NNN)."""
+        self.index_shift = 0
+        """How far the places after a reused index are moved on, so that none is overwritten."""
         self.last_scan_ns: int | None = None
         self.scans = 0
         self.path_m = 0.0
@@ -466,6 +469,9 @@ class Replay:
             yaws = [float(y) for y in doc["view_yaws_rad"]]
             pose = Pose2D(float(doc["pose"]["x"]), float(doc["pose"]["y"]), doc["pose"]["yaw"])
             index = int(doc["index"])
+            if not stamps:
+                raise ValueError("views: the event names none")
+            stamp_s = float(doc.get("stamp_s", stamps[-1] * 1e-9))
         except (KeyError, TypeError, ValueError) as err:
             self.problems.add(INCOMPLETE_PLACE, topic, f"place event lacks {err}")
             return
@@ -476,13 +482,15 @@ class Replay:
             )
             return
         views = [(s, self.colour[s]) for s in stamps]
-        if index in self.indices:  # never over another place's folder
+        written = index + self.index_shift
+        if written in self.indices:  # never over another place's folder
             free = max(self.indices) + 1
             self.problems.add(
                 INVALID, topic, f"place event index {index} was used before: written as {free}"
             )
-            index = free
-        self._place(index, pose, views, yaws, float(doc.get("stamp_s", stamps[-1] * 1e-9)))
+            self.index_shift += free - written  # the places after it keep their order
+            written = free
+        self._place(written, pose, views, yaws, stamp_s)
 
     def _turn_image(self, m: BagMessage) -> None:
         assert self.turns is not None
@@ -563,18 +571,26 @@ class Replay:
 
     def finish(self) -> None:
         """Integrate the scans still waiting for a pose, finish pending places, save maps."""
-        while self.pending_scans:
-            scan = self.pending_scans.popleft()
-            self._integrate(scan, conv.stamp_ns(scan.stamp_s))
         try:
-            self._places_due(self.last_scan_ns if self.last_scan_ns is not None else 0)
-            for pending in self.pending_places:
-                self._event_place(pending.document)
-        except (ValueError, MissionError) as err:  # as in the loop: counted, and the maps kept
-            self.problems.add(INVALID, self.topics.place, f"{type(err).__name__}: {err}")
-        finally:
+            while self.pending_scans:
+                scan = self.pending_scans.popleft()
+                self._counted(self.topics.scan, self._integrate, scan, conv.stamp_ns(scan.stamp_s))
+            last = self.last_scan_ns if self.last_scan_ns is not None else 0
+            self._counted(self.topics.place, self._places_due, last)
+            while self.pending_places:
+                pending = self.pending_places.pop(0)
+                self._counted(self.topics.place, self._event_place, pending.document)
+        finally:  # whatever happened, the maps are written
             self.pending_places = []
             self.outputs.mission_finished(self.snapshot())
+
+    def _counted(self, topic: str, step: Callable[..., None], *args: Any) -> None:
+        """`step(*args)`; a ValueError or mission error is counted as invalid on `topic`, as
+        for any message in the loop, and the replay goes on."""
+        try:
+            step(*args)
+        except (ValueError, MissionError) as err:
+            self.problems.add(INVALID, topic, f"{type(err).__name__}: {err}")
 
 
 def replay_bag(

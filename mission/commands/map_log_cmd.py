@@ -25,11 +25,9 @@ def _run(args: argparse.Namespace) -> int:
     from mapping.carmen_log import map_log, read_carmen_log
     from mapping.errors import GridError
     from mapping.map_files import save_map
-    from mapping.occupancy import MISSION_RESOLUTION_M
 
-    low, high = MISSION_RESOLUTION_M
-    if not low <= args.resolution <= high:  # NaN fails too
-        raise GridError(f"--resolution {args.resolution} must be in {low}..{high} m")
+    if not 0.005 <= args.resolution <= 5.0:  # NaN fails too; finer than 5 mm: billions of cells
+        raise GridError(f"--resolution {args.resolution} must be in 0.005..5 m")
     log = read_carmen_log(args.log)
     if not log.scans:
         raise GridError(f"{args.log}: no usable FLASER records")

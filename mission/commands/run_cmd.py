@@ -68,9 +68,20 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     run.set_defaults(func=_run)
 
 
+def holds_mission(out: Path) -> bool:
+    """True when `out` is a mission's folder: its config.yaml is one that `run` wrote."""
+    from mission.config import CONFIG_HEADER
+
+    try:
+        with (out / "config.yaml").open(encoding="utf-8") as f:
+            return f.readline() == CONFIG_HEADER.splitlines(keepends=True)[0]
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 def check_new_out(out: Path, overwrite: bool) -> None:
     """UsageError unless `out` can take a new mission: missing, empty, or (with `overwrite`) a
-    mission's folder (it has config.yaml). Another mission's places are never mixed in, and a
+    mission's folder (`holds_mission`). Another mission's places are never mixed in, and a
     folder that holds something else is never replaced."""
     from mission.errors import UsageError
 
@@ -78,7 +89,7 @@ def check_new_out(out: Path, overwrite: bool) -> None:
         raise UsageError(f"--out {str(out)!r} is a file, not a folder")
     if not out.is_dir() or not any(out.iterdir()):
         return
-    if not (out / "config.yaml").is_file():
+    if not holds_mission(out):
         raise UsageError(f"--out {str(out)!r} is not empty and holds no mission: give a new folder")
     if not overwrite:
         raise UsageError(
@@ -112,6 +123,8 @@ def _run(args: argparse.Namespace) -> int:
             raise UsageError(f"--resume {args.resume!r}: no config.yaml there")
         if args.config:
             raise UsageError("--resume takes the interrupted run's config; drop --config")
+        if args.overwrite:
+            raise UsageError("--resume continues the mission in its folder; drop --overwrite")
         for dest in ("world", "seed"):  # the saved maps belong to the saved world
             if getattr(args, dest) is not None:
                 flag = _FLAG_KEYS[dest][0]
@@ -133,7 +146,7 @@ def _run(args: argparse.Namespace) -> int:
         check_new_out(out, args.overwrite)
 
     def start() -> None:  # the world and the model are good: now the folder may change
-        if not args.resume and args.overwrite and (out / "config.yaml").is_file():
+        if not args.resume and args.overwrite and holds_mission(out):
             shutil.rmtree(out)
         out.mkdir(parents=True, exist_ok=True)
         write_config_atomic(out / "config.yaml", mission)

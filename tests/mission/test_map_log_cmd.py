@@ -45,3 +45,11 @@ def test_a_log_without_scans_fails(tmp_path: Path, capsys) -> None:  # noqa: ANN
     log.write_text("ODOM 0 0 0 0 0 0 1 h 1\n")
     assert main(["map-log", str(log), "--out", str(tmp_path / "out")]) == 1
     assert "no usable FLASER" in capsys.readouterr().err
+
+
+def test_a_resolution_that_would_need_billions_of_cells_is_one_line(
+    shared_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = shared_data / "laser_logs" / "freiburg-101-corrected.log.gz"
+    assert main(["map-log", str(log), "--out", str(tmp_path), "--resolution", "1e-5"]) == 1
+    assert "--resolution 1e-05 must be in 0.005..5 m" in capsys.readouterr().err

@@ -105,10 +105,10 @@ def test_a_place_event_that_reuses_an_index_never_overwrites_a_place(
     with Reader(recorded / "bag") as src, Writer(copy, version=9) as dst:
         out = {c.id: dst.add_connection(c.topic, c.msgtype, typestore=ts) for c in src.connections}
         for c, stamp, data in src.messages():
-            if c.topic == BagTopics().place:  # every place event says index 0
+            if c.topic == BagTopics().place:  # indices 0, 0, 1, 2, …: the second says 0
                 msg = ts.deserialize_cdr(data, c.msgtype)
                 doc = json.loads(msg.data)
-                doc["index"] = 0
+                doc["index"] = max(0, doc["index"] - 1)
                 msg.data = json.dumps(doc)
                 data = ts.serialize_cdr(msg, c.msgtype)
             dst.write(out[c.id], stamp, data)
@@ -116,7 +116,7 @@ def test_a_place_event_that_reuses_an_index_never_overwrites_a_place(
     assert len(live) >= 2
     report = replay_bag(copy, tmp_path / "replay").report
     assert sorted(p.name for p in (tmp_path / "replay" / "places").iterdir()) == live
-    assert report["places"] == len(live) and report["problems"]["invalid"] == len(live) - 1
+    assert report["places"] == len(live) and report["problems"]["invalid"] == 1  # the one only
     assert any("index 0 was used before: written as 1" in line for line in report["problem_lines"])
 
 
@@ -134,9 +134,13 @@ def test_a_recording_stopped_by_sigterm_keeps_its_places_and_a_readable_bag(
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while not (out / "places" / "001").is_dir() and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()[1]  # it died before its second place
         time.sleep(0.2)
     proc.send_signal(signal.SIGTERM)  # what kill, systemd and ros2 launch send
-    _, err = proc.communicate(timeout=60)
+    try:
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
     assert proc.returncode == 130 and "interrupted" in err
     assert (out / "bag" / "metadata.yaml").is_file()  # written when the bag was closed
     places = sorted(p.name for p in (out / "places").iterdir())

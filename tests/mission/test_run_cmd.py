@@ -179,10 +179,13 @@ def test_an_existing_mission_is_never_mixed_with_a_new_one_nor_changed_by_a_refu
     assert main(["run", "--world", "office:3", "--max-sim-time", "25", "--out", str(out)]) == 0
     before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     capsys.readouterr()
+    corrupt = tmp_path / "corrupt.safetensors"
+    corrupt.write_bytes(b"\x00garbage" * 10)
     refused = {
         "holds a mission: --resume": ["--world", "office:5"],  # no --overwrite
         "office seed -1": ["--world", "office:-1", "--overwrite"],  # a bad world
         "does not exist": ["--model", str(tmp_path / "none.safetensors"), "--overwrite"],
+        "not a readable safetensors": ["--model", str(corrupt), "--overwrite"],  # loaded first
     }
     for expected, flags in refused.items():
         assert main(["run", "--max-sim-time", "10", "--out", str(out), *flags]) == 1
@@ -192,6 +195,7 @@ def test_an_existing_mission_is_never_mixed_with_a_new_one_nor_changed_by_a_refu
         assert after == before  # config.yaml, places, state: all as they were
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
+    (tmp_path / "other" / "config.yaml").write_text("mine: too\n")  # a config, not a run's
     assert main(["run", "--out", str(tmp_path / "other"), "--overwrite"]) == 1
     assert "holds no mission" in capsys.readouterr().err
     assert (tmp_path / "other" / "notes.txt").read_text() == "mine"
@@ -214,12 +218,13 @@ def test_a_mission_that_ends_in_error_says_why_in_one_line(
     monkeypatch.setattr(PlaceClassifier, "classify", broken)
     out = tmp_path / "run"
     assert main(["run", "--world", "office:3", "--max-sim-time", "30", "--out", str(out)]) == 1
-    err = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    # the live progress line (t= …, rewritten with \r) comes first; then the one error line
+    err = [e for e in capsys.readouterr().err.splitlines() if e.strip() and "t=" not in e]
     assert len(err) == 1 and "the mission stopped" in err[0] and "classifier broke" in err[0]
     assert json.loads((out / "report.json").read_text())["termination_reason"] == "error"
 
 
-@pytest.mark.parametrize("damage", ["empty", "truncated", "other world", "counts"])
+@pytest.mark.parametrize("damage", ["empty", "truncated", "other world", "counts", "overwrite"])
 def test_resume_of_a_damaged_or_mismatched_mission_is_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], damage: str
 ) -> None:
@@ -239,6 +244,8 @@ def test_resume_of_a_damaged_or_mismatched_mission_is_one_line(
         saved["places"] = np.array(999)
         np.savez(state, **saved)
         expected = "counts 999 places, but places/998 is missing"
+    elif damage == "overwrite":
+        flags, expected = ["--overwrite"], "drop --overwrite"
     else:
         flags, expected = ["--world", "office:5"], "--world office:5: --resume continues"
     kept = sorted(p.name for p in (out / "places").iterdir())

@@ -130,6 +130,8 @@ def load_params(path: str | Path, node_name: str = "semantic_explorer") -> NodeP
     if "camera_mount" in values:
         mount = values["camera_mount"]
         try:
+            if not isinstance(mount, list):
+                raise TypeError("not a list")
             values["camera_mount"] = tuple(float(v) for v in mount)
         except (TypeError, ValueError) as err:
             raise Ros2Error(

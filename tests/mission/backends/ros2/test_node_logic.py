@@ -187,7 +187,7 @@ def test_the_shipped_params_file_loads_and_bad_keys_are_named(tmp_path: Path) ->
     bad.write_text("semantic_explorer:\n  ros__parameters:\n    tick_rate_hz: -1\n")
     with pytest.raises(Ros2Error, match="tick_rate_hz -1"):
         load_params(bad)
-    for mount in ("3", "[a, 1, 2, 3, 4]"):
+    for mount in ("3", "[a, 1, 2, 3, 4]", "'12345'"):
         bad.write_text(f"semantic_explorer:\n  ros__parameters:\n    camera_mount: {mount}\n")
         with pytest.raises(Ros2Error, match="camera_mount .* must be 5 numbers"):
             load_params(bad)
