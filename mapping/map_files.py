@@ -271,10 +271,12 @@ def _read_pgm(path: Path) -> np.ndarray:
 
 def write_atomic(path: Path, data: bytes) -> None:
     """Write `data` to `path` via a temporary file beside it and a rename: a reader (or a
-    crash) sees the old file or the new one, never part of one."""
+    crash) sees the old file or the new one, never part of one. The file is 0644 (readable
+    by all, as the run's other outputs), not mkstemp's private 0600."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o644)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.replace(tmp, path)

@@ -57,6 +57,8 @@ def test_written_files_are_map_server_format(tmp_path: Path) -> None:
     doc = yaml.safe_load((tmp_path / "map.yaml").read_text())
     assert doc["image"] == "map.pgm" and doc["mode"] == "trinary" and doc["negate"] == 0
     assert doc["origin"] == [grid.geometry.origin_x_m, grid.geometry.origin_y_m, 0.0]
+    for name in ("map.yaml", "map.pgm"):  # readable by others (mkstemp alone gives 0600)
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o644
     raw = (tmp_path / "map.pgm").read_bytes()
     h, w = grid.geometry.shape
     header = f"P5\n{w} {h}\n255\n".encode()
