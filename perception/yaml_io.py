@@ -1,16 +1,32 @@
 """YAML read as a roboticist writes it: `1e-3` and `5E4` are numbers, as in JSON (PyYAML
-follows YAML 1.1, which reads an exponent without a dot as a string)."""
+follows YAML 1.1, which reads an exponent without a dot as a string), and a key given twice
+is an error, not the last one silently winning."""
 
 from __future__ import annotations
 
 import re
+from collections.abc import Hashable
 from typing import Any
 
 import yaml
 
 
 class _Loader(yaml.SafeLoader):
-    """yaml.SafeLoader with YAML 1.2's floats."""
+    """yaml.SafeLoader with exponent floats, and a key given twice in one mapping refused
+    (PyYAML keeps the last one without a word)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, Hashable):
+                break  # SafeLoader names the unhashable key itself
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
 
 class Dumper(yaml.SafeDumper):

@@ -57,6 +57,7 @@ def load_manifest(data_dir: str | Path) -> list[PlaceRecord]:
     except (OSError, UnicodeDecodeError) as err:
         raise ClassifierError(f"{path} cannot be read as UTF-8 text: {err}") from err
     records = []
+    first_line: dict[str, int] = {}  # place id → the line that listed it
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
@@ -83,6 +84,12 @@ def load_manifest(data_dir: str | Path) -> list[PlaceRecord]:
         for file in (*record.views, record.panorama, record.scan):
             if not file.is_file():
                 raise ClassifierError(f"{where}: missing file {str(file)!r}")
+        if record.place_id in first_line:  # it would count twice, in training and in scores
+            raise ClassifierError(
+                f"{where}: place {record.place_id!r} is listed again (first at line "
+                f"{first_line[record.place_id]})"
+            )
+        first_line[record.place_id] = number
         records.append(record)
     if not records:
         raise ClassifierError(f"data set {str(root)!r} lists no places")

@@ -76,6 +76,14 @@ def test_an_unknown_category_and_bad_json_are_named(tmp_path: Path) -> None:
         load_manifest(root)
 
 
+def test_a_place_listed_twice_is_named(tmp_path: Path) -> None:
+    root = _dataset(tmp_path)
+    lines = (root / "manifest.jsonl").read_text().splitlines()
+    (root / "manifest.jsonl").write_text("\n".join([*lines, lines[0]]) + "\n")
+    with pytest.raises(ClassifierError, match=f":{len(lines) + 1}: place .* listed again .*line 1"):
+        load_manifest(root)
+
+
 def test_no_manifest_is_named(tmp_path: Path) -> None:
     with pytest.raises(ClassifierError, match="has no manifest.jsonl"):
         load_manifest(tmp_path)
