@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 DEFAULT_FLOORPLANS = Path(__file__).resolve().parents[3] / "shared" / "data" / "floorplans"
 """The shared real floor plans beside the project checkout (the default of --floorplans)."""
@@ -75,16 +76,19 @@ def _build(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         resume=args.resume,
     )
-    bar = tqdm(total=None, unit="place", desc="dataset", file=sys.stderr, dynamic_ncols=True)
+    bars: list[Any] = []  # made at the first progress: an input refused before shows none
 
     def progress(done: int, total: int) -> None:
-        bar.total = total
-        bar.n = done
-        bar.refresh()
+        if not bars:
+            bars.append(tqdm(total=total, unit="place", desc="dataset", file=sys.stderr))
+        bars[0].total = total
+        bars[0].n = done
+        bars[0].refresh()
 
     try:
         manifest, jobs = build_dataset(options, progress)
     finally:
-        bar.close()
+        for bar in bars:
+            bar.close()
     print(f"{summarise(jobs)} ({len(plans)} floor plans): {manifest}")
     return 0

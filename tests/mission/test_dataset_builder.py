@@ -167,8 +167,8 @@ def test_bad_arguments_give_one_line(
 ) -> None:
     rc = main(["dataset", "build", "--out", str(tmp_path / "d"), "--buildings", "1", *extra])
     err = capsys.readouterr().err.strip().splitlines()
-    assert rc != 0
-    assert message in err[-1] and err[-1].startswith("semantic-explorer: error:")
+    assert rc != 0 and len(err) == 1, err  # no progress bar before the work starts
+    assert message in err[0] and err[0].startswith("semantic-explorer: error:")
 
 
 @pytest.mark.parametrize("text", ["[1, 2]", "{not json"])
