@@ -92,8 +92,10 @@ def _run(args: argparse.Namespace) -> int:
     from perception.classifier.classifier import PlaceClassifier
     from perception.classifier.shipped_model import shipped_model_path
 
-    if (args.place is None) == (args.data is None):
-        raise UsageError("give either a place folder or image, or --data DIR (not both)")
+    if args.place is None and args.data is None:
+        raise UsageError("give a place folder or image, or --data DIR")
+    if args.place is not None and args.data is not None:
+        raise UsageError(f"give {args.place!r} or --data {args.data!r}, not both")
     if args.data is not None and args.out is None:
         raise UsageError("--data needs --out for summary.json")
     if not 1 <= args.threads <= MAX_THREADS:

@@ -197,8 +197,10 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--train-per-category {args.train_per_category} must be > 0")
     if args.seed < 0:
         raise UsageError(f"--seed {args.seed} must be >= 0")
-    if args.augment < 0 or args.alexnet_max_iter <= 0:
-        raise UsageError("--augment must be >= 0 and --alexnet-max-iter > 0")
+    if args.augment < 0:
+        raise UsageError(f"--augment {args.augment} must be >= 0")
+    if args.alexnet_max_iter <= 0:
+        raise UsageError(f"--alexnet-max-iter {args.alexnet_max_iter} must be > 0")
     data = Path(args.data)
     records = load_manifest(data)
     labels = np.array([r.label for r in records])

@@ -30,10 +30,15 @@ def _run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from mission.backends.ros2.ports import load_params
+    from mission.errors import UsageError
 
     default = Path(__file__).resolve().parents[1] / "backends" / "ros2" / "params.yaml"
-    params = load_params(args.params or default)  # both checked before ROS 2 is needed
+    params = load_params(args.params or default)  # all checked before ROS 2 is needed
     tree_params = node_tree_params(params)
+    if params.model and not Path(params.model).is_file():
+        raise UsageError(f"params model {params.model!r} does not exist")
+    if Path(params.out_dir).exists() and not Path(params.out_dir).is_dir():
+        raise UsageError(f"params out_dir {params.out_dir!r} is a file, not a folder")
     from mission.backends.ros2.node import ros2_missing, run_node
 
     missing = ros2_missing()

@@ -61,6 +61,7 @@ def test_tiny_protocol_writes_the_tables(
         (["--methods", "cnn_views,bogus"], "unknown ['bogus']"),
         (["--repeats", "0"], "--repeats 0 must be > 0"),
         (["--seed", "-1"], "--seed -1 must be >= 0"),
+        (["--augment", "-1"], "--augment -1 must be >= 0"),
     ],
 )
 def test_bad_input_gives_one_line(

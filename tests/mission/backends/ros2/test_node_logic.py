@@ -239,7 +239,7 @@ def test_the_node_builds_its_tree_from_the_mission_config_it_names(tmp_path: Pat
     assert tree.rotation == TreeParams().rotation
 
 
-def test_a_bad_mission_config_is_named_before_ros2_is_needed(tmp_path: Path) -> None:
+def test_a_bad_mission_config_or_model_is_named_before_ros2_is_needed(tmp_path: Path) -> None:
     import os
     import subprocess
     import sys
@@ -248,19 +248,22 @@ def test_a_bad_mission_config_is_named_before_ros2_is_needed(tmp_path: Path) -> 
     (tmp_path / "rclpy" / "__init__.py").write_text("raise ImportError('no rclpy')\n")
     config = tmp_path / "mission.yaml"
     config.write_text("semantic_map: {door_max_width_m: -2}\n")
-    params = tmp_path / "params.yaml"
-    params.write_text(
-        f"semantic_explorer:\n  ros__parameters:\n    mission_config: {str(config)!r}\n"
-    )
     root = Path(__file__).resolve().parents[4]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(root)])}
-    done = subprocess.run(
-        [sys.executable, "-m", "mission.cli", "ros2", "run", "--params", str(params)],
-        capture_output=True, text=True, check=False, env=env,
-    )  # fmt: skip
-    lines = [line for line in done.stderr.splitlines() if line.strip()]
-    assert done.returncode == 1 and len(lines) == 1  # as `run --config` with that file
-    assert "semantic_map.door_max_width_m -2" in lines[0] and "source /opt/ros" not in lines[0]
+    cases = {
+        f"mission_config: {str(config)!r}": "semantic_map.door_max_width_m -2",
+        f"model: {str(tmp_path / 'none.safetensors')!r}": "none.safetensors' does not exist",
+    }
+    for entry, expected in cases.items():
+        params = tmp_path / "params.yaml"
+        params.write_text(f"semantic_explorer:\n  ros__parameters:\n    {entry}\n")
+        done = subprocess.run(
+            [sys.executable, "-m", "mission.cli", "ros2", "run", "--params", str(params)],
+            capture_output=True, text=True, check=False, env=env,
+        )  # fmt: skip
+        lines = [line for line in done.stderr.splitlines() if line.strip()]
+        assert done.returncode == 1 and len(lines) == 1  # as `run --config` with that file
+        assert expected in lines[0] and "source /opt/ros" not in lines[0]
 
 
 def test_message_classes_resolve_with_rclpy() -> None:
