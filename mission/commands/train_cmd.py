@@ -117,6 +117,9 @@ def _run(args: argparse.Namespace) -> int:
     check_writable(out)
     records = load_manifest(args.data)
     labels = np.array([r.label for r in records])
+    absent = [c for k, c in enumerate(CATEGORIES) if not (labels == k).any()]
+    if absent:  # a model that never saw a category cannot name it
+        raise ClassifierError(f"data set {args.data!r} has no place of {', '.join(absent)}")
     rng = np.random.default_rng(args.seed)
     train_idx, val_idx = split_places(labels, args.val_fraction, rng)
     frozen = args.arch != "alexnet" and not args.fine_tune

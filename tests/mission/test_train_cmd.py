@@ -87,6 +87,7 @@ def _copy_without_a_view(tmp_path: Path) -> Path:
         "no data",
         "negative seed",
         "unwritable out",
+        "one category",
     ],
 )
 def test_bad_input_gives_one_line(
@@ -101,6 +102,7 @@ def test_bad_input_gives_one_line(
         "no data": "has no manifest.jsonl",
         "negative seed": "--seed -1 must be >= 0",
         "unwritable out": "cannot be written",
+        "one category": "has no place of corridor, doorway",
     }[problem]
     if problem == "missing view":
         data = str(_copy_without_a_view(tmp_path))
@@ -114,6 +116,13 @@ def test_bad_input_gives_one_line(
         out = str(tmp_path / "m.pt")
     elif problem == "bad fraction":
         extra = ["--val-fraction", "1.5"]
+    elif problem == "one category":
+        dst = tmp_path / "offices"
+        shutil.copytree(tiny_place_set(), dst, ignore=shutil.ignore_patterns("cache"))
+        lines = (dst / "manifest.jsonl").read_text().splitlines()
+        offices = [line for line in lines if '"category": "office"' in line]
+        (dst / "manifest.jsonl").write_text("\n".join(offices) + "\n")
+        data = str(dst)
     elif problem == "negative seed":
         extra = ["--seed", "-1"]
     elif problem == "unwritable out":
