@@ -108,19 +108,33 @@ def test_missing_and_corrupt_checkpoints_are_refused(tmp_path: Path) -> None:
         load_checkpoint(corrupt)
 
 
-def test_a_checkpoint_with_another_class_list_is_refused(tmp_path: Path) -> None:
+GOOD_PREP = {"input_size": 224, "mean": [0.5] * 3, "std": [0.5] * 3}
+
+
+def _head_checkpoint(
+    path: Path,
+    classes: list[str] | tuple[str, ...] = CATEGORIES,
+    prep: dict[str, object] | None = None,
+    weight: torch.Tensor | None = None,
+) -> Path:
+    """A head-only mobilenet_v2 checkpoint at `path` with the given metadata and head weight."""
     from safetensors.torch import save_file
 
-    path = tmp_path / "other.safetensors"
     meta = {
         "format": "semantic-explorer/place-classifier/1",
         "arch": "mobilenet_v2",
         "input_mode": "views",
-        "classes": json.dumps(["kitchen", "bathroom"]),
-        "preprocessing": json.dumps({"input_size": 224, "mean": [0.5] * 3, "std": [0.5] * 3}),
+        "classes": json.dumps(list(classes)),
+        "preprocessing": json.dumps(GOOD_PREP if prep is None else prep),
         "head_only": "true",
     }
-    save_file({"head.weight": torch.zeros(2, 1280), "head.bias": torch.zeros(2)}, str(path), meta)
+    head = torch.zeros(len(classes), 1280) if weight is None else weight
+    save_file({"head.weight": head, "head.bias": torch.zeros(len(classes))}, str(path), meta)
+    return path
+
+
+def test_a_checkpoint_with_another_class_list_is_refused(tmp_path: Path) -> None:
+    path = _head_checkpoint(tmp_path / "other.safetensors", classes=["kitchen", "bathroom"])
     with pytest.raises(ClassifierError, match="has classes \\['kitchen', 'bathroom'\\]"):
         load_checkpoint(path)
 
@@ -128,46 +142,24 @@ def test_a_checkpoint_with_another_class_list_is_refused(tmp_path: Path) -> None
 @pytest.mark.parametrize(
     ("prep", "named"),
     [
-        ({"input_size": 0, "mean": [0.5] * 3, "std": [0.5] * 3}, "input_size 0"),
-        ({"input_size": 224, "mean": [0.5] * 2, "std": [0.5] * 3}, "mean \\[0.5, 0.5\\]"),
-        ({"input_size": 224, "mean": "abc", "std": [0.5] * 3}, "mean \\['a', 'b', 'c'\\]"),
-        ({"input_size": 224, "mean": [0.5] * 3, "std": [0.5, 0.0, 0.5]}, "std .* must be > 0"),
+        ({**GOOD_PREP, "input_size": 0}, "input_size 0"),
+        ({**GOOD_PREP, "mean": [0.5] * 2}, "mean \\[0.5, 0.5\\]"),
+        ({**GOOD_PREP, "mean": "abc"}, "mean \\['a', 'b', 'c'\\]"),
+        ({**GOOD_PREP, "std": [0.5, 0.0, 0.5]}, "std .* must be > 0"),
     ],
 )
 def test_a_checkpoint_with_unusable_preprocessing_is_refused_by_name(
     tmp_path: Path, prep: dict[str, object], named: str
 ) -> None:
-    from safetensors.torch import save_file
-
-    path = tmp_path / "prep.safetensors"
-    meta = {
-        "format": "semantic-explorer/place-classifier/1",
-        "arch": "mobilenet_v2",
-        "input_mode": "views",
-        "classes": json.dumps(list(CATEGORIES)),
-        "preprocessing": json.dumps(prep),
-        "head_only": "true",
-    }
-    save_file({"head.weight": torch.zeros(8, 1280), "head.bias": torch.zeros(8)}, str(path), meta)
+    path = _head_checkpoint(tmp_path / "prep.safetensors", prep=prep)
     with pytest.raises(ClassifierError, match=f"bad metadata: {named}"):
         load_checkpoint(path)
 
 
 def test_a_checkpoint_with_nan_weights_is_refused_by_name(tmp_path: Path) -> None:
-    from safetensors.torch import save_file
-
-    path = tmp_path / "nan.safetensors"
-    meta = {
-        "format": "semantic-explorer/place-classifier/1",
-        "arch": "mobilenet_v2",
-        "input_mode": "views",
-        "classes": json.dumps(list(CATEGORIES)),
-        "preprocessing": json.dumps({"input_size": 224, "mean": [0.5] * 3, "std": [0.5] * 3}),
-        "head_only": "true",
-    }
     weight = torch.zeros(8, 1280)
     weight[3, 7] = float("nan")
-    save_file({"head.weight": weight, "head.bias": torch.zeros(8)}, str(path), meta)
+    path = _head_checkpoint(tmp_path / "nan.safetensors", weight=weight)
     with pytest.raises(ClassifierError, match="non-finite values in 'head.weight'"):
         load_checkpoint(path)
 
