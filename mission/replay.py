@@ -574,19 +574,19 @@ class Replay:
         try:
             while self.pending_scans:
                 scan = self.pending_scans.popleft()
-                self._counted(self.topics.scan, self._integrate, scan, conv.stamp_ns(scan.stamp_s))
+                self.counted(self.topics.scan, self._integrate, scan, conv.stamp_ns(scan.stamp_s))
             last = self.last_scan_ns if self.last_scan_ns is not None else 0
-            self._counted(self.topics.place, self._places_due, last)
+            self.counted(self.topics.place, self._places_due, last)
             while self.pending_places:
                 pending = self.pending_places.pop(0)
-                self._counted(self.topics.place, self._event_place, pending.document)
+                self.counted(self.topics.place, self._event_place, pending.document)
         finally:  # whatever happened, the maps are written
             self.pending_places = []
             self.outputs.mission_finished(self.snapshot())
 
-    def _counted(self, topic: str, step: Callable[..., None], *args: Any) -> None:
-        """`step(*args)`; a ValueError or mission error is counted as invalid on `topic`, as
-        for any message in the loop, and the replay goes on."""
+    def counted(self, topic: str, step: Callable[..., None], *args: Any) -> None:
+        """`step(*args)`; a ValueError or mission error is counted as invalid on `topic`, and
+        the replay goes on (each message of the bag, and each step of `finish`)."""
         try:
             step(*args)
         except (ValueError, MissionError) as err:
@@ -638,10 +638,7 @@ def replay_bag(
     count = 0
     try:
         for message in messages:
-            try:
-                replay.feed(message)
-            except (ValueError, MissionError) as err:  # one bad message never ends the replay
-                problems.add(INVALID, message.topic, f"{type(err).__name__}: {err}")
+            replay.counted(message.topic, replay.feed, message)  # one bad one never ends it
             count += 1
             if progress is not None and count % 500 == 0:
                 progress.write(f"\r{count} messages  places {replay.outputs.place_count:3d}")
