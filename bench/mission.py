@@ -11,12 +11,14 @@ for each world and seed, the three largest semantic confusions of each run (repo
 `semantic_errors`), and writes the table to OUT/table.md and a plot of coverage against path
 length per world (OUT/coverage_vs_path.png, one line per seed and strategy).
 
-A floor plan's seed draws the robot's start, the furnishing and the room categories (the
-default world is one fixed building whatever the seed), so one seed is one start of a chaotic
-process: with several seeds the bench also prints, per world, each strategy's mean path to
+A floor plan's seed draws the robot's start, the furnishing and the room categories; the
+default world's seed draws only the start (0 is the building's own), so one seed is one start of
+a chaotic process: with several seeds the bench also prints, per world, each strategy's mean path to
 95 % over the seeds that every strategy completed, and the ratio of those means. `--jobs N`
 runs N missions at once (spawned processes): the paths are the same as one at a time, but the
-wall times are then not the targets' figure.
+wall times are then not the targets' figure. Each mission's folder holds its config.yaml, so
+`semantic-explorer run --resume` continues it; a rerun replaces the folder of the same world,
+seed and strategy, and refuses one that holds no mission.
 """
 
 from __future__ import annotations
@@ -47,15 +49,20 @@ Run = tuple[str, int, str]
 
 
 def _run(run: Run, max_sim_time_s: float, out: Path) -> dict:  # type: ignore[type-arg]
-    """The report of one mission, its outputs in out/WORLD/seed_S/STRATEGY."""
+    """The report of one mission, its outputs in out/WORLD/seed_S/STRATEGY (an earlier mission
+    there replaced)."""
     from mission.app import SimMission, run_sim_mission
+    from mission.out_folder import start_new_out
     from trees.exploration import TreeParams
 
     world, seed, strategy = run
     params = TreeParams()
     params = replace(params, exploration=replace(params.exploration, strategy=strategy))
     mission = SimMission(world=world, seed=seed, params=params, max_sim_time_s=max_sim_time_s)
-    return run_sim_mission(mission, out / _run_dir(run), progress=None)
+    folder = out / _run_dir(run)
+    return run_sim_mission(
+        mission, folder, progress=None, on_start=lambda: start_new_out(folder, mission)
+    )
 
 
 def _run_dir(run: Run) -> Path:
@@ -87,6 +94,9 @@ def _run_all(runs: list[Run], jobs: int, max_sim_time_s: float, out: Path) -> li
 
 
 def main(argv: list[str] | None = None) -> None:
+    from mission.errors import UsageError
+    from mission.out_folder import check_new_out
+
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--worlds", default=",".join(WORLDS))
     ap.add_argument("--strategies", default="utility,nearest,explore_lite")
@@ -98,6 +108,11 @@ def main(argv: list[str] | None = None) -> None:
     out = Path(args.out)
     worlds, strategies = args.worlds.split(","), args.strategies.split(",")
     order = [(w, seed, s) for w in worlds for seed in args.seeds for s in strategies]
+    try:  # before the first mission, not hours later
+        for run in order:
+            check_new_out(out / _run_dir(run), overwrite=True)
+    except UsageError as err:
+        raise SystemExit(f"bench.mission: {err}") from None
     runs = dict(zip(order, _run_all(order, args.jobs, args.max_sim_time, out), strict=True))
     rows = []
     for (world, seed, strategy), report in runs.items():

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 from pathlib import Path
 from typing import Any
@@ -38,7 +37,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--world",
         help="default | office:SEED | office-narrow:SEED | floorplan:PATH (default: default)",
     )
-    run.add_argument("--seed", type=int, help="seed of the world and the mission (default: 0)")
+    run.add_argument(
+        "--seed",
+        type=int,
+        help="seed of the world: a floor plan's furniture, room categories and start; a "
+        "generated building's start (0: its own; default 0)",
+    )
     run.add_argument("--out", default="out/run", help="output folder")
     run.add_argument(
         "--resume",
@@ -68,36 +72,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     run.set_defaults(func=_run)
 
 
-def holds_mission(out: Path) -> bool:
-    """True when `out` is a mission's folder: its config.yaml is one that `run` wrote."""
-    from mission.config import CONFIG_HEADER
-
-    try:
-        with (out / "config.yaml").open(encoding="utf-8") as f:
-            return f.readline() == CONFIG_HEADER.splitlines(keepends=True)[0]
-    except (OSError, UnicodeDecodeError):
-        return False
-
-
-def check_new_out(out: Path, overwrite: bool) -> None:
-    """UsageError unless `out` can take a new mission: missing, empty, or (with `overwrite`) a
-    mission's folder (`holds_mission`). Another mission's places are never mixed in, and a
-    folder that holds something else is never replaced."""
-    from mission.errors import UsageError
-
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {str(out)!r} is a file, not a folder")
-    if not out.is_dir() or not any(out.iterdir()):
-        return
-    if not holds_mission(out):
-        raise UsageError(f"--out {str(out)!r} is not empty and holds no mission: give a new folder")
-    if not overwrite:
-        raise UsageError(
-            f"--out {str(out)!r} holds a mission: --resume {str(out)!r} continues it, "
-            "--overwrite replaces it"
-        )
-
-
 def effective_mission(args: argparse.Namespace) -> Any:
     """The `SimMission` of `args`: defaults, the config file over them, the flags over both."""
     from mission.app import SimMission
@@ -115,6 +89,7 @@ def _run(args: argparse.Namespace) -> int:
     from mission.app import run_sim_mission
     from mission.config import config_to_yaml, write_config_atomic
     from mission.errors import UsageError
+    from mission.out_folder import check_new_out, start_new_out
 
     if args.resume:
         out = Path(args.resume)
@@ -146,10 +121,10 @@ def _run(args: argparse.Namespace) -> int:
         check_new_out(out, args.overwrite)
 
     def start() -> None:  # the world and the model are good: now the folder may change
-        if not args.resume and args.overwrite and holds_mission(out):
-            shutil.rmtree(out)
-        out.mkdir(parents=True, exist_ok=True)
-        write_config_atomic(out / "config.yaml", mission)
+        if args.resume:
+            write_config_atomic(out / "config.yaml", mission)
+        else:
+            start_new_out(out, mission)
 
     report = run_sim_mission(
         mission, out, resume=bool(args.resume), record=args.record, on_start=start

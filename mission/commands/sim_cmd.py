@@ -15,6 +15,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default="default",
         help="default | office:SEED | office-narrow:SEED | floorplan:PATH",
     )
+    show.add_argument("--seed", type=_seed, default=0, help=SEED_HELP)
     show.add_argument("--out", required=True, help="output folder")
     show.set_defaults(func=_show)
     cap = sim_sub.add_parser("capture", help="write the 8 views of a panorama at one place")
@@ -23,6 +24,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default="default",
         help="default | office:SEED | office-narrow:SEED | floorplan:PATH",
     )
+    cap.add_argument("--seed", type=_seed, default=0, help=SEED_HELP)
     cap.add_argument("--x", type=float, help="position x [m] (default: the start pose)")
     cap.add_argument("--y", type=float, help="position y [m] (default: the start pose)")
     cap.add_argument("--yaw", type=float, help="yaw of the first view [rad] (default: start's)")
@@ -32,10 +34,27 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     cap.set_defaults(func=_capture)
 
 
+SEED_HELP = (
+    "the world's seed, as run's --seed: a floor plan's furniture, room categories and start; "
+    "a generated building's start (0: its own; default 0)"
+)
+
+
+def _seed(text: str) -> int:
+    """A `--seed` value: an integer ≥ 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seed {text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"seed {value} must be >= 0")
+    return value
+
+
 def _show(args: argparse.Namespace) -> int:
     from mission.backends.sim.show import show_world
 
-    show_world(args.world, args.out)
+    show_world(args.world, args.out, args.seed)
     return 0
 
 
@@ -57,7 +76,7 @@ def _capture(args: argparse.Namespace) -> int:
     for flag, value in (("--width", args.width), ("--height", args.height)):
         if not MIN_IMAGE_PX <= value <= MAX_IMAGE_PX:
             raise UsageError(f"{flag} {value} must be {MIN_IMAGE_PX}..{MAX_IMAGE_PX} px")
-    world = load_world(args.world)
+    world = load_world(args.world, args.seed)
     x = world.start.x_m if args.x is None else args.x
     y = world.start.y_m if args.y is None else args.y
     yaw = world.start.yaw_rad if args.yaw is None else args.yaw

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import Any
 
 import pytest
 
-from bench.mission import _ratio_line, _seeds
+import bench.mission
+from bench.mission import _ratio_line, _run, _seeds
 
 W = "floorplan:/plans/F79.png"
 
@@ -44,3 +47,38 @@ def test_no_ratio_without_a_peer_or_without_95_percent() -> None:
     assert "not both run" in _ratio_line(_runs({(0, "nearest"): 90.0}), W, [0])
     runs = _runs({(0, "utility"): None, (0, "nearest"): 90.0})
     assert "not every strategy reached 95 %" in _ratio_line(runs, W, [0])
+
+
+def test_a_rerun_replaces_the_earlier_mission_of_its_world_seed_and_strategy(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The second run of one (world, seed, strategy) finds no place of the first: a stand-in
+    mission writes 3 places, then 1, through the bench's own folder handling."""
+    import mission.app
+
+    def fake_mission(mission: Any, out: Path, progress: Any, on_start: Any) -> dict:  # type: ignore[type-arg]
+        on_start()
+        for k in range(places):
+            (out / "places" / f"{k:03d}").mkdir(parents=True)
+        return {"places": places}
+
+    monkeypatch.setattr(mission.app, "run_sim_mission", fake_mission)
+    run = ("default", 1, "utility")
+    folder = tmp_path / "default" / "seed_1" / "utility"
+    for places in (3, 1):
+        _run(run, 60.0, tmp_path)
+        assert sorted(p.name for p in (folder / "places").iterdir()) == [
+            f"{k:03d}" for k in range(places)
+        ]
+        assert "seed: 1" in (folder / "config.yaml").read_text()
+
+
+def test_a_folder_that_holds_no_mission_is_refused_before_any_mission(tmp_path: Path) -> None:
+    stray = tmp_path / "default" / "seed_0" / "utility"
+    stray.mkdir(parents=True)
+    (stray / "notes.txt").write_text("mine")
+    with pytest.raises(SystemExit, match="holds no mission"):
+        bench.mission.main(
+            ["--worlds", "default", "--strategies", "utility", "--out", str(tmp_path)]
+        )
+    assert (stray / "notes.txt").read_text() == "mine"

@@ -29,6 +29,26 @@ def test_office_and_floorplan_specs(shared_data: Path) -> None:
     assert world.name == "floorplan:Freiburg52_scan" and world.seed == 2
 
 
+def test_a_generated_buildings_seed_draws_only_its_start() -> None:
+    own = load_world("office:4")
+    assert load_world("office:4", seed=0).start == own.start
+    starts = {own.start}
+    for seed in (1, 2, 3):
+        world = load_world("office:4", seed=seed)
+        assert np.array_equal(world.walls, own.walls) and world.rooms == own.rooms
+        assert world.category_at(world.start.x_m, world.start.y_m) == "corridor"
+        world.check_position(world.start.x_m, world.start.y_m)  # raises off free floor
+        assert load_world("office:4", seed=seed).start == world.start  # drawn, not random
+        starts.add(world.start)
+    assert len(starts) == 4
+    assert load_world("default", seed=1).start != load_world("default").start
+
+
+def test_a_negative_world_seed_is_refused() -> None:
+    with pytest.raises(WorldSpecError, match="world seed -1 must be >= 0"):
+        load_world("default", seed=-1)
+
+
 @pytest.mark.parametrize("spec", ["castle", "office:x", "floorplan:", "office", "office-narrow:x2"])
 def test_unknown_specs_are_refused_naming_them(spec: str) -> None:
     with pytest.raises(WorldSpecError) as err:
