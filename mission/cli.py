@@ -16,6 +16,7 @@ from mission.commands import (
     ensemble_cmd,
     evaluate_cmd,
     map_log_cmd,
+    recover_bag_cmd,
     replay_cmd,
     ros2_cmd,
     run_cmd,
@@ -43,6 +44,7 @@ _COMMANDS = (
     tree_cmd,
     run_cmd,
     replay_cmd,
+    recover_bag_cmd,
     ros2_cmd,
 )
 _KNOWN_ERRORS = (MissionError, MappingError, PerceptionError, OSError)

@@ -119,6 +119,11 @@ class BagMessage:
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
     """Topic → message type of every connection in a bag; BagError if it cannot be opened."""
     src = Path(path)
+    if src.is_dir() and not (src / "metadata.yaml").exists() and any(src.glob("*.mcap")):
+        raise BagError(
+            f"{src}: no metadata.yaml, so the recording was never closed (killed?): "
+            f"`semantic-explorer recover-bag {src} --out NEW` rebuilds a bag from its .mcap"
+        )
     try:
         with Reader(src) as reader:
             return {c.topic: c.msgtype for c in reader.connections}

@@ -148,5 +148,38 @@ def test_a_recording_stopped_by_sigterm_keeps_its_places_and_a_readable_bag(
     assert len(places) >= 2 and report["places"] >= len(places)
 
 
+def test_a_recording_killed_by_sigkill_is_recovered_and_replays_its_places(
+    tmp_path: Path,
+) -> None:
+    """SIGKILL (or power lost) leaves no metadata.yaml and no MCAP footer; `recover-bag`
+    rebuilds the bag, and its replay names the places it holds as the mission did."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from mission.bags.recover import recover_bag
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "mission.cli", "run", "--world", "office:3", "--out", str(out),
+           "--max-sim-time", "600", "--record"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "places" / "002").is_dir() and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()[1]  # it died before its third place
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=30)
+    assert not (out / "bag" / "metadata.yaml").exists()
+    result = recover_bag(out / "bag", tmp_path / "recovered")
+    assert result.messages["/semantic_explorer/place"] >= 1 and not result.unknown_types
+    replayed = replay_bag(tmp_path / "recovered", tmp_path / "replay").report
+    assert replayed["places"] >= 1
+    for k in range(replayed["places"]):
+        ran = json.loads((out / "places" / f"{k:03d}" / "place.json").read_text())
+        again = json.loads((tmp_path / "replay" / "places" / f"{k:03d}" / "place.json").read_text())
+        assert again["label"] == ran["label"]
+
+
 def test_record_with_resume_is_refused(recorded: Path) -> None:
     assert main(["run", "--resume", str(recorded), "--record"]) == 1
