@@ -204,6 +204,8 @@ def _apply(instance: Any, values: Any, source: str, prefix: str) -> Any:
         raise _fail(source, prefix, values, "expected a mapping of keys to values")
     hints = typing.get_type_hints(type(instance))
     names = [f.name for f in dataclasses.fields(instance)]
+    if isinstance(instance, SimMission):  # its params are the tree's sections, not a key
+        names.remove("params")
     changes: dict[str, Any] = {}
     for name, value in values.items():
         key = _join(prefix, name)
@@ -253,8 +255,6 @@ def mission_from_dict(document: Any, source: str, base: SimMission | None = None
                 source, str(section), values, f"unknown section; expected {', '.join(sections)}"
             )
         if section == MISSION_SECTION:
-            if isinstance(values, Mapping) and "params" in values:
-                raise _fail(source, "mission.params", values["params"], "unknown key")
             mission = _apply(mission, values, source, section)
         elif section == TREE_SECTION:
             if isinstance(values, Mapping):

@@ -128,7 +128,13 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
         with Reader(src) as reader:
             return {c.topic: c.msgtype for c in reader.connections}
     except (ReaderError, OSError, UnicodeDecodeError) as err:  # bad bytes in metadata.yaml
-        raise BagError(f"{src}: not a readable rosbag2 folder ({err})") from err
+        hint = (
+            f"; if its recording was cut, `semantic-explorer recover-bag {src} --out NEW` "
+            "rebuilds it from its whole records"
+            if src.is_dir() and any(src.glob("*.mcap"))
+            else ""
+        )
+        raise BagError(f"{src}: not a readable rosbag2 folder ({err}){hint}") from err
 
 
 def read_bag(

@@ -32,6 +32,12 @@ def _run(args: argparse.Namespace) -> int:
 
     if Path(args.out).suffix != ".safetensors":
         raise ClassifierError(f"--out {args.out!r} must end in .safetensors")
+    seen: dict[Path, str] = {}
+    for model in args.models:
+        real = Path(model).resolve()
+        if real in seen:
+            raise ClassifierError(f"model {model!r} is given twice (as {seen[real]!r})")
+        seen[real] = model
     ensemble, info = combine_checkpoints([Path(m) for m in args.models])
     save_checkpoint(ensemble, info, Path(args.out))
     blocks = ", ".join(str(k) for k in info.ensemble_blocks)

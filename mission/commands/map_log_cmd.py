@@ -28,6 +28,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if not 0.005 <= args.resolution <= 5.0:  # NaN fails too; finer than 5 mm: billions of cells
         raise GridError(f"--resolution {args.resolution} must be in 0.005..5 m")
+    if not 0.0 < args.max_range < 1000.0:  # NaN fails too
+        raise GridError(f"--max-range {args.max_range} must be a laser range in (0, 1000) m")
     log = read_carmen_log(args.log)
     if not log.scans:
         raise GridError(f"{args.log}: no usable FLASER records")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -73,6 +74,9 @@ def _capture(args: argparse.Namespace) -> int:
 
     if (args.x is None) != (args.y is None):
         raise PositionError("give both --x and --y, or neither for the start pose")
+    for flag, value in (("--x", args.x), ("--y", args.y), ("--yaw", args.yaw)):
+        if value is not None and not math.isfinite(value):
+            raise UsageError(f"{flag} {value} must be a finite number")
     for flag, value in (("--width", args.width), ("--height", args.height)):
         if not MIN_IMAGE_PX <= value <= MAX_IMAGE_PX:
             raise UsageError(f"{flag} {value} must be {MIN_IMAGE_PX}..{MAX_IMAGE_PX} px")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -23,16 +24,20 @@ def export_onnx(net: PlaceNet | PlaceEnsemble, info: ModelInfo, path: str | Path
     tmp = path.with_name(path.name + ".tmp")
     pooled = info.input_mode == "views_pooled"
     axes = {"images": {0: "n"}} if pooled else {"images": {0: "n"}, "logits": {0: "n"}}
-    torch.onnx.export(
-        net.eval(),
-        (torch.zeros(2 if pooled else 1, 3, size, size),),
-        str(tmp),
-        input_names=["images"],
-        output_names=["logits"],
-        dynamic_axes=axes,
-        opset_version=17,
-        dynamo=False,
-    )
+    with warnings.catch_warnings():
+        # The exporter notes each strided slice that it leaves unfolded (3 lines an export):
+        # a remark on the graph's size, not on its results.
+        warnings.filterwarnings("ignore", "Constant folding - Only steps=1", UserWarning)
+        torch.onnx.export(
+            net.eval(),
+            (torch.zeros(2 if pooled else 1, 3, size, size),),
+            str(tmp),
+            input_names=["images"],
+            output_names=["logits"],
+            dynamic_axes=axes,
+            opset_version=17,
+            dynamo=False,
+        )
     os.replace(tmp, path)
     return path
 

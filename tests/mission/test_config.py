@@ -209,6 +209,15 @@ def test_a_bad_entry_is_one_line_naming_file_key_and_value(
     assert not (tmp_path / "o").exists()
 
 
+def test_an_unknown_mission_key_lists_the_keys_that_mission_takes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _write(tmp_path, "mission: {bogus: 1}\n")
+    assert main(["run", "--config", str(path), "--print-config"]) == EXIT_ERROR
+    hint = capsys.readouterr().err.split("mission has ")[1]
+    assert "world" in hint and "seed" in hint and "params" not in hint  # params is refused
+
+
 @dataclasses.dataclass(frozen=True)
 class _Band:
     low: float = 0.0

@@ -60,7 +60,8 @@ def test_an_ensemble_joins_a_new_ensemble_member_by_member(
 
 
 @pytest.mark.parametrize(
-    "problem", ["head-only member", "one member", "bad suffix", "other preprocessing"]
+    "problem",
+    ["head-only member", "one member", "bad suffix", "other preprocessing", "a member twice"],
 )
 def test_ensemble_bad_input_gives_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], problem: str
@@ -73,6 +74,8 @@ def test_ensemble_bad_input_gives_one_line(
     elif problem == "other preprocessing":
         other = _top(tmp_path / "o.safetensors", 2, input_size=256)
         models, expected = [str(a), str(other)], "the members share their input"
+    elif problem == "a member twice":
+        models, expected = [str(a), str(tmp_path / "." / "a.safetensors")], "is given twice"
     elif problem == "bad suffix":
         models, out, expected = [str(a), str(a)], str(tmp_path / "ens.pt"), "must end in"
     rc = main(["ensemble", *models, "--out", out])

@@ -53,3 +53,13 @@ def test_a_resolution_that_would_need_billions_of_cells_is_one_line(
     log = shared_data / "laser_logs" / "freiburg-101-corrected.log.gz"
     assert main(["map-log", str(log), "--out", str(tmp_path), "--resolution", "1e-5"]) == 1
     assert "--resolution 1e-05 must be in 0.005..5 m" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["0", "-3", "nan"])
+def test_a_laser_range_that_is_no_range_is_named_by_its_flag(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], value: str
+) -> None:
+    log = tmp_path / "a.log"
+    log.write_text("ODOM 0 0 0 0 0 0 1 h 1\n")
+    assert main(["map-log", str(log), "--out", str(tmp_path / "out"), "--max-range", value]) == 1
+    assert f"--max-range {float(value)} must be" in capsys.readouterr().err

@@ -143,3 +143,17 @@ def test_replay_points_at_recover_bag_and_the_recovered_bag_reads(
     out, err_text = capsys.readouterr()
     assert json.loads(out)["messages"] == len(_messages(tmp_path / "new")) > 0
     assert "bytes read" in err_text
+
+
+def test_a_cut_mcap_beside_its_metadata_is_pointed_at_recover_bag(
+    closed_bag: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The .mcap cut (a copy of its first 3/4), metadata.yaml still there: the footer is gone."""
+    cut = _cut(
+        closed_bag, tmp_path / "cut", 3 * next(closed_bag.glob("*.mcap")).stat().st_size // 4
+    )
+    (cut / "metadata.yaml").write_bytes((closed_bag / "metadata.yaml").read_bytes())
+    assert main(["replay", str(cut), "--out", str(tmp_path / "replay")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a readable rosbag2 folder" in err[0] and "recover-bag" in err[0]
+    assert recover_bag(cut, tmp_path / "new").messages

@@ -76,6 +76,22 @@ def test_onnx_runtime_agrees_with_torch(head_checkpoint: Path, tmp_path: Path) -
     np.testing.assert_allclose(a, b, atol=1e-4)
 
 
+def test_the_onnx_export_prints_no_exporter_remarks(tmp_path: Path) -> None:
+    """The shipped EfficientNet-Lite0 pair: its export used to print 3 UserWarnings."""
+    import warnings
+
+    from perception.classifier.checkpoint import load_checkpoint
+    from perception.classifier.onnx_runtime import export_onnx
+    from perception.classifier.shipped_model import shipped_model_path
+
+    net, info = load_checkpoint(shipped_model_path())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        export_onnx(net, info, tmp_path / "m.onnx")
+    assert (tmp_path / "m.onnx").stat().st_size > 0
+    assert [str(w.message) for w in caught if w.category is UserWarning] == []  # what users see
+
+
 def test_fusion_of_confident_views() -> None:
     log_p = np.log(np.full((3, 8), 0.01))
     log_p[:, 2] = np.log(0.93)

@@ -154,3 +154,32 @@ def test_cli_refuses_an_image_size_it_cannot_render(
 
     assert main(["sim", "capture", "--width", "100000", "--out", str(tmp_path)]) != 0
     assert "--width 100000 must be 16..4096 px" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("flag", "args"), [("--x", ["--x", "nan", "--y", "1"]),
+                                             ("--yaw", ["--yaw", "inf"])])  # fmt: skip
+def test_cli_refuses_a_pose_that_is_no_number(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], flag: str, args: list[str]
+) -> None:
+    from mission.cli import main
+
+    assert main(["sim", "capture", *args, "--out", str(tmp_path / "c")]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{flag} " in err[0] and "must be a finite number" in err[0]
+    assert not (tmp_path / "c").exists()
+
+
+def test_cli_capture_takes_the_worlds_seed(tmp_path: Path) -> None:
+    from mission.backends.sim.worldspec import load_world
+    from mission.cli import main
+
+    assert (
+        main(["sim", "capture", "--world", "office:1", "--seed", "2", "--out", str(tmp_path)]) == 0
+    )
+    doc = json.loads((tmp_path / "capture.json").read_text())
+    start = load_world("office:1", seed=2).start
+    assert (
+        doc["position"]
+        == {"x": start.x_m, "y": start.y_m}
+        != {"x": load_world("office:1").start.x_m, "y": load_world("office:1").start.y_m}
+    )
