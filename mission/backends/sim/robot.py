@@ -126,13 +126,14 @@ class DiffDriveRobot:
         """Advance simulated time by `dt_s` [s], moving the base and checking collisions.
 
         A step that hits an obstacle leaves the robot at its last free pose, at rest, with
-        the bumper pressed; it releases after a step that travels without contact.
+        the bumper pressed; it releases after a step that moves (drives or turns) without
+        contact, so a spin in place after backing into something frees it.
         """
         if not (math.isfinite(dt_s) and dt_s >= 0.0):
             raise SimError(f"time step {dt_s} s must be finite and >= 0")
         lim = self.limits
         remaining = dt_s
-        travelled = False
+        moved_freely = False
         while remaining > 1e-12:
             reach = max(abs(self._v), abs(self._cmd_v), 1e-9)
             turn = max(abs(self._w), abs(self._cmd_w), 1e-9)
@@ -157,9 +158,9 @@ class DiffDriveRobot:
                 return
             self._pose = moved
             self.path_length_m += abs(ds)
-            travelled = travelled or ds != 0.0
+            moved_freely = True
             self._odom = _advance(self._odom, *self._measured(ds, dtheta))
-        if travelled:
+        if moved_freely:
             self.bumped = False
 
     def _measured(self, ds: float, dtheta: float) -> tuple[float, float]:

@@ -41,6 +41,29 @@ def test_a_collision_stops_the_robot_and_sets_the_bumper() -> None:
     assert not robot.bumped and robot.pose.x_m < x
 
 
+def test_a_spin_frees_the_bumper_and_a_wait_does_not() -> None:
+    """Pressed means the last motion was stopped: standing still keeps the press, a turn in
+    place (which a disc can always make) ends it, and pushing again is a new press."""
+    robot = _robot(box_world(), Pose2D(5.0, 2.0, math.pi))  # backs into the wall at x = 6
+    robot.command(-0.3, 0.0)
+    for _ in range(50):
+        robot.step(0.1)
+    assert robot.bumped and robot.collision_count == 1
+    robot.command(0.0, 0.0)
+    robot.step(1.0)
+    assert robot.bumped  # waiting says nothing new
+    robot.command(0.0, 1.0)
+    robot.step(0.5)
+    assert not robot.bumped and robot.collision_count == 1
+    robot.command(0.0, 0.0)
+    robot.step(2.0)  # come to rest: the turn leaves the robot facing about 2.6 rad
+    heading = robot.pose.yaw_rad
+    robot.command(-0.3, 0.0)  # backing again, still towards the wall (cos 2.6 < 0)
+    for _ in range(50):
+        robot.step(0.1)
+    assert math.cos(heading) < 0 and robot.bumped and robot.collision_count == 2
+
+
 def test_furniture_stops_the_robot() -> None:
     crate = Primitive("box", (4.0, 2.0, 0.3), (0.3, 0.3, 0.3), 0.0, "wood_dark", "crate")
     robot = _robot(box_world(furniture=(crate,)), Pose2D(1.0, 2.0, 0.0))
