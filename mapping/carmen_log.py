@@ -7,7 +7,9 @@ logger_timestamp`: n beams evenly over `fov_rad` (180° for these SICK logs) fro
 Bad input policy: a malformed `FLASER` line raises `LogFormatError` naming the file and the
 line number (`strict=True`, the default) or is skipped and counted (`strict=False`); a record
 with a NaN/inf pose or with no beams is always skipped and counted. Other record types
-(`ODOM`, `NEFF`, `PARAM`, comments) are counted and ignored.
+(`ODOM`, `NEFF`, `PARAM`, comments) are counted and ignored. A log cut short (copied while
+the robot was still writing it: a last line without its newline, or a gzip stream that ends
+or breaks early) keeps the records before the cut, and `CarmenLog.cut` says where it ends.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from __future__ import annotations
 import gzip
 import math
 import os
+import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,6 +55,8 @@ class CarmenLog:
     skipped_empty: int
     skipped_malformed: int
     other_lines: int
+    cut: str = ""
+    """Where and why the log ends early ("" when it is whole)."""
 
 
 def read_carmen_log(
@@ -73,7 +78,12 @@ def read_carmen_log(
     p = Path(path)
     scans: list[CarmenScan] = []
     nan_pose = empty = malformed = other = 0
-    for number, text in _lines(p):
+    cut: list[str] = []
+    for number, text, whole in _lines(p, cut):
+        # the file's last line, without its newline: a record cut short?
+        if not whole and (text is None or _cut_record(text.split(), number, fov_rad, no_return_m)):
+            cut.append(f"line {number} is cut short")
+            break
         if text is None:
             if strict:
                 raise LogFormatError(f"{p}: line {number}: not ASCII text")
@@ -96,7 +106,18 @@ def read_carmen_log(
             nan_pose += 1
         else:
             scans.append(record)
-    return CarmenLog(p, tuple(scans), nan_pose, empty, malformed, other)
+    return CarmenLog(p, tuple(scans), nan_pose, empty, malformed, other, "; ".join(cut))
+
+
+def _cut_record(tokens: list[str], number: int, fov_rad: float, no_return_m: float) -> bool:
+    """Whether a last line without its newline is a FLASER record that does not parse."""
+    if not tokens or tokens[0] != "FLASER":
+        return False
+    try:
+        _parse_flaser(tokens, number, fov_rad, no_return_m)
+    except LogFormatError:
+        return True
+    return False
 
 
 def _parse_flaser(
@@ -142,8 +163,10 @@ def _parse_flaser(
     return CarmenScan(number, Pose2D(x, y, theta), odom, scan)
 
 
-def _lines(path: Path) -> Iterator[tuple[int, str | None]]:
-    """(1-based line number, text, or None where it is not ASCII) of a plain or gzip file."""
+def _lines(path: Path, cut: list[str]) -> Iterator[tuple[int, str | None, bool]]:
+    """(1-based line number, text or None where it is not ASCII, whether it ends in a newline)
+    of a plain or gzip file. A gzip stream that ends or breaks early ends the lines, with
+    the reason appended to `cut`."""
     try:
         with path.open("rb") as probe:
             gz = probe.read(2) == b"\x1f\x8b"
@@ -158,9 +181,11 @@ def _lines(path: Path) -> Iterator[tuple[int, str | None]]:
                     text: str | None = raw.decode("ascii")
                 except UnicodeDecodeError:
                     text = None
-                yield number, text
-        except (OSError, EOFError) as err:
-            raise LogFormatError(f"{path}: unreadable after line {number} ({err})") from err
+                yield number, text, raw.endswith(b"\n")
+        except (OSError, EOFError, zlib.error) as err:  # zlib: damaged compressed data
+            if not gz or number == 0:
+                raise LogFormatError(f"{path}: unreadable after line {number} ({err})") from err
+            cut.append(f"the gzip stream breaks after line {number} ({err})")
 
 
 def map_log(

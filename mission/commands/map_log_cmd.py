@@ -33,6 +33,12 @@ def _run(args: argparse.Namespace) -> int:
     log = read_carmen_log(args.log)
     if not log.scans:
         raise GridError(f"{args.log}: no usable FLASER records")
+    if log.cut:
+        print(
+            f"semantic-explorer: map-log: {args.log}: cut short, {log.cut}: mapped the "
+            f"{len(log.scans)} scans before",
+            file=sys.stderr,
+        )
     grid = map_log(log, resolution_m=args.resolution, max_range_m=args.max_range)
     out = Path(args.out)
     yaml_path = save_map(grid, out / "map.yaml")

@@ -78,19 +78,38 @@ def test_nan_poses_and_empty_scans_are_skipped_with_counts(tmp_path: Path) -> No
     assert [s.line for s in log.scans] == [1, 4]
 
 
-def test_non_text_and_truncated_gzip_raise(tmp_path: Path) -> None:
+def test_non_text_raises_and_a_missing_file_cannot_open(tmp_path: Path) -> None:
     path = tmp_path / "bin.log"
     path.write_bytes(_flaser([1.0, 1.0]).encode() + b"\xff\xfe garbage\n")
     with pytest.raises(LogFormatError, match="line 2: not ASCII"):
         read_carmen_log(path)
     assert read_carmen_log(path, strict=False).skipped_malformed == 1
-    data = gzip.compress((_flaser([1.0, 1.0]) * 2000).encode())
-    cut = tmp_path / "cut.gz"
-    cut.write_bytes(data[: len(data) // 2])
-    with pytest.raises(LogFormatError, match="unreadable after line"):
-        read_carmen_log(cut)
     with pytest.raises(LogFormatError, match="cannot open"):
         read_carmen_log(tmp_path / "nope.gz")
+
+
+def test_a_gzip_log_cut_short_keeps_the_lines_before(tmp_path: Path) -> None:
+    lines = [_flaser([1.0, 1.0 + k / 1000.0]) for k in range(3000)]
+    data = gzip.compress("".join(lines).encode())
+    cut = tmp_path / "cut.gz"
+    cut.write_bytes(data[: len(data) // 2])
+    log = read_carmen_log(cut)
+    n = len(log.scans)
+    assert 0 < n < 3000 and [s.line for s in log.scans] == list(range(1, n + 1))
+    assert log.cut.startswith(f"the gzip stream breaks after line {n} (")
+    assert log.scans[-1].scan.ranges[1] == pytest.approx(1.0 + (n - 1) / 1000.0)
+    garbage = tmp_path / "garbage.gz"
+    garbage.write_bytes(data[:10] + b"\x00" * 64)  # nothing readable at all
+    with pytest.raises(LogFormatError, match="unreadable after line 0"):
+        read_carmen_log(garbage)
+
+
+def test_a_plain_log_cut_in_a_line_keeps_the_whole_lines(tmp_path: Path) -> None:
+    text = _flaser([1.0, 1.0]) * 3 + _flaser([2.0, 2.0, 2.0])[:25]
+    log = read_carmen_log(_write(tmp_path, [text]))  # strict, yet the cut line is no error
+    assert len(log.scans) == 3 and log.cut == "line 4 is cut short"
+    whole = read_carmen_log(_write(tmp_path, [_flaser([1.0, 1.0]) * 2 + _flaser([2.0])[:-1]]))
+    assert len(whole.scans) == 3 and whole.cut == ""  # the last line lacks only its newline
 
 
 def test_all_five_shared_logs_read_cleanly(shared_data: Path) -> None:
@@ -99,6 +118,7 @@ def test_all_five_shared_logs_read_cleanly(shared_data: Path) -> None:
         log = read_carmen_log(shared_data / "laser_logs" / f"{name}-corrected.log.gz")
         assert len(log.scans) == count
         assert log.skipped_malformed == log.skipped_nan_pose == log.skipped_empty == 0
+        assert log.cut == ""
 
 
 @pytest.fixture(scope="module")

@@ -63,3 +63,19 @@ def test_a_laser_range_that_is_no_range_is_named_by_its_flag(
     log.write_text("ODOM 0 0 0 0 0 0 1 h 1\n")
     assert main(["map-log", str(log), "--out", str(tmp_path / "out"), "--max-range", value]) == 1
     assert f"--max-range {float(value)} must be" in capsys.readouterr().err
+
+
+def test_a_log_cut_short_is_mapped_up_to_the_cut_and_says_so(
+    shared_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The first 200 kB of the Intel log, as a copy taken while it was being written."""
+    whole = (shared_data / "laser_logs" / "intel-corrected.log.gz").read_bytes()
+    log = tmp_path / "intel-part.log.gz"
+    log.write_bytes(whole[:200_000])
+    assert main(["map-log", str(log), "--out", str(tmp_path / "out")]) == 0
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "cut short, the gzip stream breaks after line" in lines[0]
+    scans = int(out.split()[0])
+    assert 0 < scans < 910 and f"mapped the {scans} scans before" in lines[0]
+    assert load_map(tmp_path / "out" / "map.yaml").free_mask().any()
