@@ -175,6 +175,13 @@ def load_checkpoint(path: str | Path) -> tuple[PlaceNet | PlaceEnsemble, ModelIn
             f"model file {str(path)!r} does not fit {info.arch}: {len(odd)} tensors missing or "
             f"unexpected (first {odd[0]!r})"
         )
+    own = net.state_dict()
+    for name, tensor in sorted(tensors.items()):
+        if tensor.shape != own[name].shape:
+            raise ClassifierError(
+                f"model file {str(path)!r} does not fit {info.arch}: tensor {name!r} has shape "
+                f"{tuple(tensor.shape)}, the network's is {tuple(own[name].shape)}"
+            )
     try:
         net.load_state_dict(tensors, strict=False)
     except RuntimeError as err:

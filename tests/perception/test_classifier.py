@@ -180,6 +180,14 @@ def test_a_checkpoint_with_nan_weights_is_refused_by_name(tmp_path: Path) -> Non
         load_checkpoint(path)
 
 
+def test_a_checkpoint_with_a_tensor_of_another_shape_names_it(tmp_path: Path) -> None:
+    path = _head_checkpoint(tmp_path / "shape.safetensors", weight=torch.zeros(8, 1024))
+    with pytest.raises(
+        ClassifierError, match=r"tensor 'head.weight' has shape \(8, 1024\), the network's is"
+    ):
+        load_checkpoint(path)
+
+
 def test_unknown_architecture_is_named() -> None:
     with pytest.raises(ClassifierError, match="unknown architecture 'resnet'"):
         PlaceNet("resnet", 8, pretrained=False)
