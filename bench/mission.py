@@ -93,10 +93,25 @@ def _run_all(runs: list[Run], jobs: int, max_sim_time_s: float, out: Path) -> li
         return list(pool.map(partial(_run, max_sim_time_s=max_sim_time_s, out=out), runs))
 
 
-def main(argv: list[str] | None = None) -> None:
-    from mission.errors import UsageError
-    from mission.out_folder import check_new_out
+def _check_folders(order: list[Run], out: Path) -> None:
+    """SystemExit, before any mission, when two runs would share a folder or a run's folder
+    holds something that is no mission's (such as a bench folder from before config.yaml)."""
+    from mission.out_folder import holds_mission
 
+    folders: dict[Path, Run] = {}
+    for run in order:
+        folder = out / _run_dir(run)
+        if folder in folders:
+            raise SystemExit(f"bench.mission: {folders[folder]} and {run} would share {folder}")
+        folders[folder] = run
+        if folder.is_dir() and any(folder.iterdir()) and not holds_mission(folder):
+            raise SystemExit(
+                f"bench.mission: {folder} is not empty and holds no mission with its "
+                "config.yaml (a bench folder from before they had one?): give another --out"
+            )
+
+
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--worlds", default=",".join(WORLDS))
     ap.add_argument("--strategies", default="utility,nearest,explore_lite")
@@ -108,11 +123,7 @@ def main(argv: list[str] | None = None) -> None:
     out = Path(args.out)
     worlds, strategies = args.worlds.split(","), args.strategies.split(",")
     order = [(w, seed, s) for w in worlds for seed in args.seeds for s in strategies]
-    try:  # before the first mission, not hours later
-        for run in order:
-            check_new_out(out / _run_dir(run), overwrite=True)
-    except UsageError as err:
-        raise SystemExit(f"bench.mission: {err}") from None
+    _check_folders(order, out)  # before the first mission, not hours later
     runs = dict(zip(order, _run_all(order, args.jobs, args.max_sim_time, out), strict=True))
     rows = []
     for (world, seed, strategy), report in runs.items():

@@ -80,8 +80,7 @@ def read_carmen_log(
     nan_pose = empty = malformed = other = 0
     cut: list[str] = []
     for number, text, whole in _lines(p, cut):
-        # the file's last line, without its newline: a record cut short?
-        if not whole and (text is None or _cut_record(text.split(), number, fov_rad, no_return_m)):
+        if not whole and text is not None and _is_cut_record(text):  # the file's last line
             cut.append(f"line {number} is cut short")
             break
         if text is None:
@@ -109,15 +108,20 @@ def read_carmen_log(
     return CarmenLog(p, tuple(scans), nan_pose, empty, malformed, other, "; ".join(cut))
 
 
-def _cut_record(tokens: list[str], number: int, fov_rad: float, no_return_m: float) -> bool:
-    """Whether a last line without its newline is a FLASER record that does not parse."""
+def _is_cut_record(text: str) -> bool:
+    """Whether a last line without its newline is a FLASER record cut short: its keyword cut
+    (a proper prefix of FLASER), or fewer fields than its beam count needs. A cut only
+    shortens a record, so a line with a wrong field is malformed, not cut."""
+    tokens = text.split()
+    if len(tokens) == 1 and "FLASER".startswith(tokens[0]):
+        return True
     if not tokens or tokens[0] != "FLASER":
         return False
     try:
-        _parse_flaser(tokens, number, fov_rad, no_return_m)
-    except LogFormatError:
-        return True
-    return False
+        n = int(tokens[1])
+    except (IndexError, ValueError):
+        return len(tokens) == 1  # "FLASER" alone
+    return n >= 0 and len(tokens) < 2 + n + _TRAILER
 
 
 def _parse_flaser(

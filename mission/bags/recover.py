@@ -2,25 +2,27 @@
 
 A recorder that stops without closing its bag leaves .mcap files without their summary and
 footer, and no metadata.yaml, so rosbag2 readers (and `replay`) refuse the folder. The records
-before the cut are whole: `recover_bag` reads them in file order up to the first one that is
-cut or damaged, and writes every whole message into a new bag, closed, with its metadata. What
-could not be kept is said, never dropped in silence: the bytes after the cut (with this
-project's recorder, at most the 1 MiB chunk being written and what the file buffer held), and
-the topics of a type that the typestore does not know.
+before the cut are whole: `recover_bag` reads each .mcap in file order up to its first record
+that is cut or damaged (a chunk whose CRC does not match, where the recorder wrote one), goes
+on with the next .mcap of a split bag, and writes every whole message, its bytes as they were,
+into a new bag, closed, with its metadata (each type's definition from the Humble typestore).
+What could not be kept is said, never dropped in silence: the bytes after a cut (with this
+project's recorder, the chunk being filled, up to 1 MiB and one message, and on a power loss
+whatever the disk had not yet been given), and the topics of a type the typestore lacks.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
-import struct
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from mcap.exceptions import EndOfFile, McapError
+from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.interfaces import Connection
@@ -96,11 +98,18 @@ def recover_bag(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Rec
     try:
         for path in files:
             _copy_whole_records(path, writer, connections, typestore, result)
-    finally:
-        try:
+    except BaseException as err:  # disk full, a writer error, Ctrl-C: no half bag left behind
+        with contextlib.suppress(Exception):
             writer.close()
-        except (WriterError, OSError) as err:
-            raise BagError(f"{target}: cannot finish the recovered bag ({err})") from err
+        shutil.rmtree(target, ignore_errors=True)
+        if isinstance(err, (WriterError, OSError)):
+            raise BagError(f"{target}: cannot write the recovered bag ({err})") from err
+        raise
+    try:
+        writer.close()
+    except (WriterError, OSError) as err:
+        shutil.rmtree(target, ignore_errors=True)
+        raise BagError(f"{target}: cannot finish the recovered bag ({err})") from err
     if not result.messages:
         shutil.rmtree(target)  # the empty bag just made, nothing of the source's
         raise BagError(f"{source}: no whole message of a known type to recover")
@@ -120,38 +129,45 @@ def _copy_whole_records(
     channels: dict[int, Channel] = {}
     size = path.stat().st_size
     with path.open("rb") as f:
+        records = StreamReader(f, validate_crcs=True, record_size_limit=2**31).records
         why, used = "its end", 0
-        try:
-            for record in StreamReader(f, record_size_limit=2**31).records:
-                used = f.tell()  # the end of the record (or of its chunk) just read
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    _write(record, schemas, channels, connections, writer, typestore, result)
-        except (McapError, EOFError, struct.error, ValueError, UnicodeDecodeError) as err:
-            why = (
-                "it ends without its summary and footer: the bag was not closed"
-                if isinstance(err, EndOfFile) and used == size
-                else f"a cut or damaged record: {type(err).__name__} {err}".strip()
-            )
+        while True:
+            try:
+                record = next(records)
+            except StopIteration:
+                used = f.tell()
+                break
+            except Exception as err:  # noqa: BLE001 - any record that does not read is damage
+                why = (
+                    "it ends without its summary and footer: the bag was not closed"
+                    if isinstance(err, EndOfFile) and used == size
+                    else f"a cut or damaged record: {type(err).__name__} {err}".strip()
+                )
+                break
+            used = f.tell()  # the end of the record (or of its chunk) just read
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif isinstance(record, Message):
+                channel = channels.get(record.channel_id)
+                if channel is None:
+                    why = f"a damaged record: a message of channel {record.channel_id}, undeclared"
+                    break
+                _write(record, channel, schemas, connections, writer, typestore, result)
     result.files.append((path.name, used, size, why))
 
 
 def _write(
     message: Message,
+    channel: Channel,
     schemas: dict[int, Schema],
-    channels: dict[int, Channel],
     connections: dict[tuple[str, str], Connection],
     writer: Writer,
     typestore: conv.Typestore,
     result: RecoveredBag,
 ) -> None:
-    """Store one message in the new bag, adding its topic's connection the first time."""
-    channel = channels.get(message.channel_id)
-    if channel is None:
-        raise ValueError(f"message on channel {message.channel_id}, which no record declared")
+    """Store one message of `channel` in the new bag, adding its connection the first time."""
     schema = schemas.get(channel.schema_id)
     msgtype = schema.name if schema is not None else ""
     key = (channel.topic, msgtype)

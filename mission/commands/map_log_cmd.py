@@ -32,7 +32,8 @@ def _run(args: argparse.Namespace) -> int:
         raise GridError(f"--max-range {args.max_range} must be a laser range in (0, 1000) m")
     log = read_carmen_log(args.log)
     if not log.scans:
-        raise GridError(f"{args.log}: no usable FLASER records")
+        cut = f" (cut short: {log.cut})" if log.cut else ""
+        raise GridError(f"{args.log}: no usable FLASER records{cut}")
     if log.cut:
         print(
             f"semantic-explorer: map-log: {args.log}: cut short, {log.cut}: mapped the "

@@ -82,3 +82,11 @@ def test_a_folder_that_holds_no_mission_is_refused_before_any_mission(tmp_path: 
             ["--worlds", "default", "--strategies", "utility", "--out", str(tmp_path)]
         )
     assert (stray / "notes.txt").read_text() == "mine"
+
+
+def test_two_runs_that_would_share_a_folder_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit, match="would share"):
+        bench.mission.main(
+            ["--worlds", "default,default", "--strategies", "utility", "--out", str(tmp_path)]
+        )
+    assert not any(tmp_path.iterdir())

@@ -110,6 +110,17 @@ def test_a_plain_log_cut_in_a_line_keeps_the_whole_lines(tmp_path: Path) -> None
     assert len(log.scans) == 3 and log.cut == "line 4 is cut short"
     whole = read_carmen_log(_write(tmp_path, [_flaser([1.0, 1.0]) * 2 + _flaser([2.0])[:-1]]))
     assert len(whole.scans) == 3 and whole.cut == ""  # the last line lacks only its newline
+    keyword = read_carmen_log(_write(tmp_path, [_flaser([1.0, 1.0]) * 2 + "FLA"]))
+    assert len(keyword.scans) == 2 and keyword.cut == "line 3 is cut short"
+
+
+@pytest.mark.parametrize("last", ["FLASER 2 1.0 abc 1 2 0.5 1 2 0.5 12.5 host 12.5",
+                                  "FLASER 1 1.0 1 2 0.5 1 2 0.5 12.5 host 12.5 extra"])  # fmt: skip
+def test_a_malformed_last_line_without_newline_is_no_cut(tmp_path: Path, last: str) -> None:
+    """A wrong field or one too many cannot come from cutting: strict reading refuses it."""
+    path = _write(tmp_path, [_flaser([1.0, 1.0]), last])
+    with pytest.raises(LogFormatError, match="line 2"):
+        read_carmen_log(path)
 
 
 def test_all_five_shared_logs_read_cleanly(shared_data: Path) -> None:

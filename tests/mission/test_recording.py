@@ -137,6 +137,7 @@ def test_a_recording_stopped_by_sigterm_keeps_its_places_and_a_readable_bag(
         assert proc.poll() is None, proc.communicate()[1]  # it died before its second place
         time.sleep(0.2)
     proc.send_signal(signal.SIGTERM)  # what kill, systemd and ros2 launch send
+    assert (out / "places" / "001").is_dir(), "no second place within 120 s"
     try:
         _, err = proc.communicate(timeout=60)
     finally:
@@ -169,6 +170,7 @@ def test_a_recording_killed_by_sigkill_is_recovered_and_replays_its_places(
         assert proc.poll() is None, proc.communicate()[1]  # it died before its third place
         time.sleep(0.2)
     proc.send_signal(signal.SIGKILL)
+    assert (out / "places" / "002").is_dir(), "no third place within 120 s"
     proc.communicate(timeout=30)
     assert not (out / "bag" / "metadata.yaml").exists()
     result = recover_bag(out / "bag", tmp_path / "recovered")

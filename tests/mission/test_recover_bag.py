@@ -157,3 +157,29 @@ def test_a_cut_mcap_beside_its_metadata_is_pointed_at_recover_bag(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a readable rosbag2 folder" in err[0] and "recover-bag" in err[0]
     assert recover_bag(cut, tmp_path / "new").messages
+
+
+def test_a_closed_bag_is_read_to_its_end(closed_bag: Path, tmp_path: Path) -> None:
+    result = recover_bag(closed_bag, tmp_path / "new")
+    ((_, used, size, why),) = result.files
+    assert used == size and why == "its end"
+    assert _messages(tmp_path / "new") == _messages(closed_bag)
+
+
+def test_a_write_that_fails_part_way_leaves_no_bag(
+    closed_bag: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Disk full at the 5th message: no half bag with a metadata.yaml that would replay."""
+    real = Writer.write
+    written = []
+
+    def failing(self: Writer, connection: object, timestamp: int, data: bytes) -> None:
+        written.append(timestamp)
+        if len(written) == 5:
+            raise OSError(28, "No space left on device")
+        real(self, connection, timestamp, data)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(Writer, "write", failing)
+    with pytest.raises(BagError, match="cannot write the recovered bag.*No space left"):
+        recover_bag(closed_bag, tmp_path / "new")
+    assert not (tmp_path / "new").exists()
