@@ -4,6 +4,7 @@ into one line on stderr and a non-zero exit code."""
 from __future__ import annotations
 
 import argparse
+import errno
 import signal
 import sys
 import threading
@@ -66,6 +67,20 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
+def _one_line(err: Exception) -> str:
+    """The first line of an error's message; for an OSError of the file system, its path and
+    what is wrong in words ("[Errno 20] Not a directory: 'a/b'" is "'a/b': a part of this path
+    is a file, not a folder")."""
+    if isinstance(err, OSError) and err.filename is not None and err.strerror:
+        what = (
+            "a part of this path is a file, not a folder"
+            if err.errno == errno.ENOTDIR
+            else err.strerror[0].lower() + err.strerror[1:]
+        )
+        return f"{str(err.filename)!r}: {what}"
+    return str(err).splitlines()[0] if str(err) else type(err).__name__
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code. SIGTERM (what
     `kill`, systemd and ros2 launch send) stops a command as Ctrl-C does: what was recorded
@@ -80,8 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("semantic-explorer: interrupted", file=sys.stderr)
         return 130
     except _KNOWN_ERRORS as err:
-        message = str(err).splitlines()[0] if str(err) else type(err).__name__
-        print(f"semantic-explorer: error: {message}", file=sys.stderr)
+        print(f"semantic-explorer: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_ERROR
     finally:
         if previous is not None:  # a caller's own handler back in place (None: one set in C)

@@ -273,3 +273,15 @@ def test_the_default_world_is_explored_to_its_targets(tmp_path: Path) -> None:
     )
     assert all(e["truth"] != e["painted"] and e["cells"] > 0 for e in errors)
     assert sum(e["fraction"] for e in errors) <= 1.0 - report["semantic_accuracy"] + 1e-9
+
+
+def test_an_out_folder_under_a_file_is_named_in_words(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "afile").write_text("not a folder")
+    out = tmp_path / "afile" / "run"
+    assert main(["run", "--world", "office:1", "--max-sim-time", "5", "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        f"semantic-explorer: error: {str(out)!r}: a part of this path is a file, not a folder"
+    ]
