@@ -142,7 +142,8 @@ def test_a_recording_stopped_by_sigterm_keeps_its_places_and_a_readable_bag(
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
-    assert proc.returncode == 130 and "interrupted" in err
+    log = (out / "mission.log").read_text()[-1500:] if (out / "mission.log").is_file() else ""
+    assert proc.returncode == 130 and "interrupted" in err, err[-1500:] + log
     assert (out / "bag" / "metadata.yaml").is_file()  # written when the bag was closed
     places = sorted(p.name for p in (out / "places").iterdir())
     report = replay_bag(out / "bag", tmp_path / "replay").report
