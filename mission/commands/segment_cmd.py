@@ -88,6 +88,11 @@ def colour_labels(labels_north_up: np.ndarray, seed: int = 7) -> np.ndarray:
 def _run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     free, geo = load_free_space(Path(args.map), args.resolution)
+    if not free.any():
+        raise MappingError(
+            f"{args.map}: no free space to segment (free is grey > {FREE_ABOVE} in an image, "
+            "or below free_thresh in a map.yaml)"
+        )
     labels = segment_rooms(free, geo.resolution_m)
     north_up = labels[::-1]
     truth_rooms = None

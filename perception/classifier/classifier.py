@@ -19,6 +19,7 @@ from perception.categories import CATEGORIES
 from perception.classifier.checkpoint import ModelInfo, load_checkpoint
 from perception.classifier.preprocess import to_batch
 from perception.errors import ClassifierError
+from perception.views import N_VIEWS
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,11 @@ class PlaceClassifier:
             if views is None or len(views) == 0:
                 raise ClassifierError(f"model {str(self.path)!r} classifies views; none given")
             if self.info.input_mode == "views_pooled":
+                if len(views) != N_VIEWS:
+                    raise ClassifierError(
+                        f"model {str(self.path)!r} pools the {N_VIEWS} views of a place; "
+                        f"got {len(views)}"
+                    )
                 return Classification.from_log_probabilities(self.log_probabilities(views)[0])
             return Classification.from_log_probabilities(fuse_views(self.log_probabilities(views)))
         if panorama is None:

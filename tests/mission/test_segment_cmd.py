@@ -62,8 +62,10 @@ def test_bad_inputs_give_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
         (["segment", str(broken), "--out", str(tmp_path / "c")], "map.yaml"),
         (["segment", str(tmp_path / "none.png"), "--out", str(tmp_path / "d")], "none.png"),
         (["segment", str(empty), "--out", str(tmp_path / "e")], "empty.png: an empty file"),
+        (["segment", str(other), "--out", str(tmp_path / "f")], "small.png: no free space"),
     ]
     for argv, needle in cases:
         assert main(argv) == 1
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and needle in err, err
+    assert not (tmp_path / "f").exists()

@@ -238,6 +238,8 @@ def test_pooled_model_classifies_the_views_mean_and_max_features(
     np.testing.assert_allclose(shuffled.probabilities, result.probabilities, atol=1e-6)
     with pytest.raises(ClassifierError, match="classifies views; none given"):
         clf.classify(panorama=views[0])
+    with pytest.raises(ClassifierError, match="pools the 8 views of a place; got 1"):
+        clf.classify(views=views[:1])  # one image: not what the pooled head was trained on
 
 
 def test_pooled_onnx_runtime_agrees_with_torch(pooled_checkpoint: Path) -> None:
