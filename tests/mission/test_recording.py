@@ -120,30 +120,39 @@ def test_a_place_event_that_reuses_an_index_never_overwrites_a_place(
     assert any("index 0 was used before: written as 1" in line for line in report["problem_lines"])
 
 
-def test_a_recording_stopped_by_sigterm_keeps_its_places_and_a_readable_bag(
-    tmp_path: Path,
-) -> None:
-    import signal
+def _record_until_place(out: Path, place: int, sig: int) -> tuple[int, str]:
+    """Run `run --record` on office:3 into `out`, send `sig` once place `place` is on disk,
+    and return the exit code and stderr."""
     import subprocess
     import sys
     import time
 
-    out = tmp_path / "run"
     cmd = [sys.executable, "-m", "mission.cli", "run", "--world", "office:3", "--out", str(out),
            "--max-sim-time", "600", "--record"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    folder = out / "places" / f"{place:03d}"
     deadline = time.monotonic() + 120
-    while not (out / "places" / "001").is_dir() and time.monotonic() < deadline:
-        assert proc.poll() is None, proc.communicate()[1]  # it died before its second place
+    while not folder.is_dir() and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()[1]  # it died before that place
         time.sleep(0.2)
-    proc.send_signal(signal.SIGTERM)  # what kill, systemd and ros2 launch send
-    assert (out / "places" / "001").is_dir(), "no second place within 120 s"
+    proc.send_signal(sig)
+    assert folder.is_dir(), f"no place {place} within 120 s"
     try:
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
+    return proc.returncode, err
+
+
+def test_a_recording_stopped_by_sigterm_keeps_its_places_and_a_readable_bag(
+    tmp_path: Path,
+) -> None:
+    import signal
+
+    out = tmp_path / "run"
+    code, err = _record_until_place(out, 1, signal.SIGTERM)  # what kill, systemd, ros2 launch send
     log = (out / "mission.log").read_text()[-1500:] if (out / "mission.log").is_file() else ""
-    assert proc.returncode == 130 and "interrupted" in err, err[-1500:] + log
+    assert code == 130 and "interrupted" in err, err[-1500:] + log
     assert (out / "bag" / "metadata.yaml").is_file()  # written when the bag was closed
     places = sorted(p.name for p in (out / "places").iterdir())
     report = replay_bag(out / "bag", tmp_path / "replay").report
@@ -156,23 +165,12 @@ def test_a_recording_killed_by_sigkill_is_recovered_and_replays_its_places(
     """SIGKILL (or power lost) leaves no metadata.yaml and no MCAP footer; `recover-bag`
     rebuilds the bag, and its replay names the places it holds as the mission did."""
     import signal
-    import subprocess
-    import sys
-    import time
 
     from mission.bags.recover import recover_bag
 
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "mission.cli", "run", "--world", "office:3", "--out", str(out),
-           "--max-sim-time", "600", "--record"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not (out / "places" / "002").is_dir() and time.monotonic() < deadline:
-        assert proc.poll() is None, proc.communicate()[1]  # it died before its third place
-        time.sleep(0.2)
-    proc.send_signal(signal.SIGKILL)
-    assert (out / "places" / "002").is_dir(), "no third place within 120 s"
-    proc.communicate(timeout=30)
+    code, _ = _record_until_place(out, 2, signal.SIGKILL)
+    assert code == -signal.SIGKILL
     assert not (out / "bag" / "metadata.yaml").exists()
     result = recover_bag(out / "bag", tmp_path / "recovered")
     assert result.messages["/semantic_explorer/place"] >= 1 and not result.unknown_types
