@@ -20,7 +20,6 @@ import shutil
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Message, Schema
@@ -31,9 +30,7 @@ from rosbags.rosbag2.metadata import parse_qos
 
 from mission.backends.ros2 import conversions as conv
 from mission.bags.errors import BagError
-
-BAG_VERSION: Literal[9] = 9
-"""rosbag2 format version of the recovered bag (as `BagWriter` writes)."""
+from mission.bags.writer import BAG_VERSION
 
 
 @dataclass
@@ -98,6 +95,7 @@ def recover_bag(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Rec
     try:
         for path in files:
             _copy_whole_records(path, writer, connections, typestore, result)
+        writer.close()
     except BaseException as err:  # disk full, a writer error, Ctrl-C: no half bag left behind
         with contextlib.suppress(Exception):
             writer.close()
@@ -105,11 +103,6 @@ def recover_bag(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Rec
         if isinstance(err, (WriterError, OSError)):
             raise BagError(f"{target}: cannot write the recovered bag ({err})") from err
         raise
-    try:
-        writer.close()
-    except (WriterError, OSError) as err:
-        shutil.rmtree(target, ignore_errors=True)
-        raise BagError(f"{target}: cannot finish the recovered bag ({err})") from err
     if not result.messages:
         shutil.rmtree(target)  # the empty bag just made, nothing of the source's
         raise BagError(f"{source}: no whole message of a known type to recover")

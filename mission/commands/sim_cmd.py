@@ -16,7 +16,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default="default",
         help="default | office:SEED | office-narrow:SEED | floorplan:PATH",
     )
-    show.add_argument("--seed", type=_seed, default=0, help=SEED_HELP)
+    show.add_argument("--seed", type=int, default=0, help=SEED_HELP)
     show.add_argument("--out", required=True, help="output folder")
     show.set_defaults(func=_show)
     cap = sim_sub.add_parser("capture", help="write the 8 views of a panorama at one place")
@@ -25,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default="default",
         help="default | office:SEED | office-narrow:SEED | floorplan:PATH",
     )
-    cap.add_argument("--seed", type=_seed, default=0, help=SEED_HELP)
+    cap.add_argument("--seed", type=int, default=0, help=SEED_HELP)
     cap.add_argument("--x", type=float, help="position x [m] (default: the start pose)")
     cap.add_argument("--y", type=float, help="position y [m] (default: the start pose)")
     cap.add_argument("--yaw", type=float, help="yaw of the first view [rad] (default: start's)")
@@ -39,17 +39,6 @@ SEED_HELP = (
     "the world's seed, as run's --seed: a floor plan's furniture, room categories and start; "
     "a generated building's start (0: its own; default 0)"
 )
-
-
-def _seed(text: str) -> int:
-    """A `--seed` value: an integer ≥ 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seed {text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"seed {value} must be >= 0")
-    return value
 
 
 def _show(args: argparse.Namespace) -> int:
