@@ -4,12 +4,14 @@ are closed by darker lines).
 
 Rooms are exactly the ground-truth regions of at least `MIN_ROOM_AREA_M2`; the cells free in
 the plan but not white in the ground truth that touch two rooms are the door lines, from
-which the `Door`s come. Each room gets a category from its shape and size plus the seed.
+which the `Door`s come. Each room gets a category from its shape, size and doors plus the seed.
 """
 
 from __future__ import annotations
 
 import math
+from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +23,7 @@ from mapping.geometry import GridGeometry, Pose2D
 from mission.backends.sim.errors import WorldSpecError
 from mission.backends.sim.furnish import furnish_world
 from mission.backends.sim.generator import pick_start
-from mission.backends.sim.world import CELL_M, Door, Room, World
+from mission.backends.sim.world import CELL_M, Door, Room, World, doorway_zone
 
 WHITE_MIN = 250
 """Grey value from which a pixel counts as free (plan) or white (ground truth); the plans
@@ -36,13 +38,16 @@ _S8 = np.ones((3, 3), dtype=bool)
 
 @dataclass(frozen=True)
 class RoomShape:
-    """Shape measures of one ground-truth room: area [m²], width [m] (2·area/perimeter) and
-    elongation (area / width², about length / width)."""
+    """Shape measures of one ground-truth room: area [m²], width [m] (2·area/perimeter),
+    elongation (area / width², about length / width), the number of doors it has and the
+    share of its floor in their doorway zones (`world.DOORWAY_RADIUS_M`, 0..1)."""
 
     room_id: int
     area_m2: float
     width_m: float
     elongation: float
+    doors: int = 0
+    door_zone_fraction: float = 0.0
 
 
 def read_grey(path: Path, what: str) -> np.ndarray:
@@ -73,23 +78,39 @@ def ground_truth_rooms(gt: np.ndarray) -> np.ndarray:
     return lut[labels]
 
 
-def room_shapes(room_labels: np.ndarray) -> list[RoomShape]:
-    """Shape measures of every room id in a (H, W) int32 label image.
+def room_shapes(
+    room_labels: np.ndarray, doors: Sequence[Door] = (), door_zone: np.ndarray | None = None
+) -> list[RoomShape]:
+    """Shape measures of every room id in a (H, W) int32 label image, with the `doors` between
+    the rooms and their (H, W) bool doorway zone (`world.doorway_zone`; none: no zone).
 
     The width is 2·area/perimeter (the strip width of a long room, half the side of a
     square one), so elongation is about length/width for strips and 4 for squares."""
+    door_counts = Counter(room for door in doors for room in set(door.rooms))
     shapes = []
     for index, sl in enumerate(ndimage.find_objects(room_labels)):
         if sl is None:
             continue
-        mask = np.pad(room_labels[sl] == index + 1, 1)
-        area = float(mask.sum()) * CELL_M * CELL_M
+        room = room_labels[sl] == index + 1
+        cells = int(room.sum())
+        in_zone = int(door_zone[sl][room].sum()) if door_zone is not None else 0
+        mask = np.pad(room, 1)
+        area = float(cells) * CELL_M * CELL_M
         # scanned walls are ragged: measure the perimeter of the smoothed outline
         mask = np.pad(mask, 4)
         mask = ndimage.binary_opening(ndimage.binary_closing(mask, _S8, 3), _S8, 2)
         edges = int((mask[1:] != mask[:-1]).sum() + (mask[:, 1:] != mask[:, :-1]).sum())
         width = 2.0 * area / max(edges * CELL_M, 1e-9)
-        shapes.append(RoomShape(index + 1, area, width, area / max(width * width, 1e-9)))
+        shapes.append(
+            RoomShape(
+                index + 1,
+                area,
+                width,
+                area / max(width * width, 1e-9),
+                door_counts[index + 1],
+                in_zone / cells,
+            )
+        )
     return shapes
 
 
@@ -98,21 +119,33 @@ CORRIDOR_MAX_WIDTH_M = 3.2
 HALLWAY_ELONGATION = 20.0
 """An elongation (area/width²) at which a room is a corridor whatever its width: no room of
 that shape is a hall."""
+PASSAGE_DOOR_ZONE_FRACTION = 0.5
+"""A room with two doors or more whose doorway zones take at least this share of its floor is
+a passage between rooms (a lobby, a vestibule, a wedge between two doors): a corridor. It has
+no floor to hold an office's or a water room's furniture away from its doors."""
+
+
+def is_passage(shape: RoomShape) -> bool:
+    """Whether a room is a passage: two doors or more, and doorway zones over at least
+    `PASSAGE_DOOR_ZONE_FRACTION` of its floor."""
+    return shape.doors >= 2 and shape.door_zone_fraction >= PASSAGE_DOOR_ZONE_FRACTION
 
 
 def assign_categories(shapes: list[RoomShape], rng: np.random.Generator) -> dict[int, str]:
     """A category per room id from its shape and size, drawn with `rng`.
 
     Long and narrow rooms are corridors (and so is a network of wider hallways, elongation
-    ≥ `HALLWAY_ELONGATION`, such as office_d's 352 m² at 3.2 m); the largest other room is
-    the great hall; one or two small ones are water rooms; medium ones laboratories or
-    seminar rooms; the other small ones offices or study rooms.
+    ≥ `HALLWAY_ELONGATION`, such as office_d's 352 m² at 3.2 m), and so are passages
+    (`is_passage`); the largest other room is the great hall; one or two small ones are water
+    rooms; medium ones laboratories or seminar rooms; the other small ones offices or study
+    rooms.
     """
     cats: dict[int, str] = {}
     rest: list[RoomShape] = []
     for s in shapes:
         elongated = s.elongation >= 6.0 and s.area_m2 >= 8.0
-        if elongated and (s.width_m <= CORRIDOR_MAX_WIDTH_M or s.elongation >= HALLWAY_ELONGATION):
+        hallway = s.width_m <= CORRIDOR_MAX_WIDTH_M or s.elongation >= HALLWAY_ELONGATION
+        if (elongated and hallway) or is_passage(s):
             cats[s.room_id] = "corridor"
         else:
             rest.append(s)
@@ -240,7 +273,8 @@ def build_floorplan(path: str | Path, seed: int = 0) -> World:
     walls = enclosed | (not_floor & near)
 
     rng = np.random.default_rng(seed)
-    categories = assign_categories(room_shapes(room_labels), rng)
+    door_zone = doorway_zone(geometry, room_labels, openings, doors)
+    categories = assign_categories(room_shapes(room_labels, doors, door_zone), rng)
     ceiling = round(float(rng.uniform(2.6, 3.0)) / CELL_M) * CELL_M
     hall_ceiling = round(float(rng.uniform(3.6, 4.6)) / CELL_M) * CELL_M
     rooms = tuple(

@@ -8,6 +8,7 @@ mission is scored against its ground-truth queries.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -192,26 +193,7 @@ class World:
         """(H, W) bool: floor cells within `DOORWAY_RADIUS_M` of a door opening (its centre or
         its opening cells), on either side of it: in the two rooms it joins or in the
         opening itself, never through a wall into a third room."""
-        geo = self.geometry
-        res = geo.resolution_m
-        mask = np.zeros(geo.shape, dtype=bool)
-        openings = self.opening_mask
-        reach = int(math.ceil(DOORWAY_RADIUS_M / res)) + 2
-        for door in self.doors:
-            row, col = (int(v) for v in geo.world_to_cell(door.x_m, door.y_m))
-            half = reach + int(math.ceil(door.width_m / 2 / res))
-            r0, r1 = max(row - half, 0), min(row + half + 1, geo.height)
-            c0, c1 = max(col - half, 0), min(col + half + 1, geo.width)
-            if r0 >= r1 or c0 >= c1:
-                continue
-            seed = openings[r0:r1, c0:c1].copy()
-            if geo.contains(row, col):
-                seed[row - r0, col - c0] = True
-            near = ndimage.distance_transform_edt(~seed) * res <= DOORWAY_RADIUS_M
-            labels = self.room_labels[r0:r1, c0:c1]
-            sides = np.isin(labels, door.rooms) | openings[r0:r1, c0:c1]
-            mask[r0:r1, c0:c1] |= near & sides
-        return mask
+        return doorway_zone(self.geometry, self.room_labels, self.opening_mask, self.doors)
 
     @cached_property
     def category_map(self) -> np.ndarray:
@@ -231,3 +213,29 @@ class World:
                 f"position ({x_m:.2f}, {y_m:.2f}) m is not on the floor of world {self.name!r}"
             )
         return CATEGORIES[int(self.category_map[row, col])]
+
+
+def doorway_zone(
+    geometry: GridGeometry, room_labels: np.ndarray, openings: np.ndarray, doors: Sequence[Door]
+) -> np.ndarray:
+    """(H, W) bool: floor cells within `DOORWAY_RADIUS_M` [m] of a door opening (its centre or
+    its `openings` cells), on either side of it: in the two rooms it joins or in the opening
+    itself, never through a wall into a third room. `room_labels` (H, W) int32 and `openings`
+    (H, W) bool are on `geometry`'s grid."""
+    res = geometry.resolution_m
+    mask = np.zeros(geometry.shape, dtype=bool)
+    reach = int(math.ceil(DOORWAY_RADIUS_M / res)) + 2
+    for door in doors:
+        row, col = (int(v) for v in geometry.world_to_cell(door.x_m, door.y_m))
+        half = reach + int(math.ceil(door.width_m / 2 / res))
+        r0, r1 = max(row - half, 0), min(row + half + 1, geometry.height)
+        c0, c1 = max(col - half, 0), min(col + half + 1, geometry.width)
+        if r0 >= r1 or c0 >= c1:
+            continue
+        seed = openings[r0:r1, c0:c1].copy()
+        if geometry.contains(row, col):
+            seed[row - r0, col - c0] = True
+        near = ndimage.distance_transform_edt(~seed) * res <= DOORWAY_RADIUS_M
+        sides = np.isin(room_labels[r0:r1, c0:c1], door.rooms) | openings[r0:r1, c0:c1]
+        mask[r0:r1, c0:c1] |= near & sides
+    return mask

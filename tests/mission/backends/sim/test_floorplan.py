@@ -15,6 +15,7 @@ from mission.backends.sim.floorplan import (
     RoomShape,
     assign_categories,
     build_floorplan,
+    room_shapes,
 )
 from mission.backends.sim.world import CELL_M
 
@@ -99,6 +100,35 @@ def test_a_wide_branching_hallway_is_a_corridor_not_the_hall() -> None:
     ]
     cats = assign_categories(shapes, np.random.default_rng(0))
     assert cats[1] == "corridor" and cats[2] == "great_hall" and cats[5] != "corridor"
+
+
+def test_a_passage_between_doors_is_a_corridor() -> None:
+    """A small room mostly made of doorway zones is a corridor; a room of the same size with
+    one door, or with its doors' zones under half its floor, is not."""
+    shapes = [
+        RoomShape(1, 120.0, 9.0, 1.5),
+        RoomShape(2, 16.9, 1.8, 5.3, doors=5, door_zone_fraction=0.59),  # lab_d_scan's room 7
+        RoomShape(3, 16.9, 1.8, 5.3, doors=1, door_zone_fraction=0.59),  # a dead end
+        RoomShape(4, 16.9, 1.8, 5.3, doors=3, door_zone_fraction=0.30),
+        RoomShape(5, 30.0, 4.8, 1.3),
+    ]
+    cats = assign_categories(shapes, np.random.default_rng(0))
+    assert cats[2] == "corridor"
+    assert cats[3] != "corridor" and cats[4] != "corridor"
+
+
+def test_lab_d_scans_passages_are_corridors_on_every_draw(shared_data: Path) -> None:
+    """lab_d_scan's room 7 (16.9 m², five doors) and room 8 (a 5.8 m² wedge between two
+    doors) have more doorway zone than floor beside it (measured: 59 % and 69 %)."""
+    plan = shared_data / "floorplans" / "lab_d_scan.png"
+    world = build_floorplan(plan, seed=0)
+    shapes = {s.room_id: s for s in room_shapes(world.room_labels, world.doors, world.doorway_mask)}
+    assert shapes[7].doors == 5 and shapes[7].door_zone_fraction == pytest.approx(0.59, abs=0.02)
+    assert shapes[8].doors == 2 and shapes[8].door_zone_fraction == pytest.approx(0.69, abs=0.02)
+    assert shapes[12].door_zone_fraction < 0.5  # an office with two doors stays a room
+    for seed in (0, 1, 2):
+        rooms = build_floorplan(plan, seed=seed).rooms
+        assert rooms[6].category == "corridor" and rooms[7].category == "corridor"
 
 
 def test_bad_input_names_the_file(tmp_path: Path, shared_data: Path) -> None:
