@@ -14,6 +14,7 @@ from scipy import ndimage
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 from mapping.occupancy import OccupancyGrid
+from mapping.open_fronts import OpenFrontParams, front_zones, open_fronts
 from mapping.rooms import (
     RoomSegmentationParams,
     grow_parts,
@@ -49,9 +50,12 @@ class SemanticMapParams:
     split_min_core_m2: a room whose places disagree is segmented again with this core area
     instead of `rooms.split_min_core_m2`: an office that the coarse hierarchy kept with its
     corridor (its core too small beside furniture) comes apart at its door.
+    fronts: the open fronts of alcoves (`open_fronts`), which get a doorway zone although no
+    border of the rooms runs there.
     """
 
     rooms: RoomSegmentationParams = field(default_factory=RoomSegmentationParams)
+    fronts: OpenFrontParams = field(default_factory=OpenFrontParams)
     doorway_radius_m: float = 1.0
     door_max_width_m: float = 2.5
     same_category_door_max_width_m: float = 1.2
@@ -86,24 +90,26 @@ class SemanticMap:
 class RoomLayout:
     """The rooms of a grid before any place is fused in: rooms (H, W) int32 ids on
     `geometry` (0 = none), distance_m (H, W) float64, the `room_distance_m` map the rooms
-    were segmented on [m], and the params they were segmented with (and are annotated
-    with)."""
+    were segmented on [m], fronts (H, W) bool, the grid's `open_fronts`, and the params they
+    were found with (and are annotated with)."""
 
     geometry: GridGeometry
     rooms: np.ndarray
     distance_m: np.ndarray
+    fronts: np.ndarray
     params: SemanticMapParams
 
 
 def segment_layout(grid: OccupancyGrid, params: SemanticMapParams | None = None) -> RoomLayout:
-    """Segment the grid's free space into rooms (the costly half of the semantic map; it
-    does not depend on the places)."""
+    """Segment the grid's free space into rooms and find its open fronts (the costly half of
+    the semantic map; it does not depend on the places)."""
     geometry = grid.geometry
     params = params or SemanticMapParams()
     free = grid.free_mask()
     distance_m = room_distance_m(free, geometry.resolution_m, params.rooms)
     rooms = segment_rooms(free, geometry.resolution_m, params.rooms, distance_m)
-    return RoomLayout(geometry, rooms, distance_m, params)
+    fronts = open_fronts(free, grid.occupied_mask(), geometry.resolution_m, params.fronts)
+    return RoomLayout(geometry, rooms, distance_m, fronts, params)
 
 
 def annotate_layout(
@@ -112,7 +118,7 @@ def annotate_layout(
     """Split the rooms of `layout` whose places disagree (`split_disagreeing_rooms`), fuse the
     places' beliefs per room, paint each room with its belief and the doorway zones at its
     doors (`layout.params`: door_max_width_m; same_category_door_max_width_m between rooms of
-    one category)."""
+    one category) and at the layout's open fronts."""
     p = layout.params
     rooms = split_disagreeing_rooms(layout, observations)
     beliefs = fuse_rooms(rooms, layout.geometry, list(observations))
@@ -123,6 +129,9 @@ def annotate_layout(
         p.door_max_width_m,
         {rid: room_label(b) for rid, b in beliefs.items()},
         p.same_category_door_max_width_m,
+    )
+    doorways |= front_zones(
+        layout.fronts, rooms > 0, layout.geometry.resolution_m, p.doorway_radius_m
     )
     categories = paint_categories(rooms, beliefs, doorways)
     return SemanticMap(layout.geometry, rooms, beliefs, categories, doorways, tuple(observations))

@@ -39,6 +39,7 @@ from behaviours.ports import ObservedPlace, PlaceClassifierPort
 from mapping.errors import MappingError
 from mapping.geometry import Pose2D, wrap_angle
 from mapping.occupancy import MISSION_RESOLUTION_M, OccupancyGrid, OccupancyParams
+from mapping.open_fronts import OpenFrontParams
 from mapping.rooms import RoomSegmentationParams
 from mapping.semantic import PlaceObservation
 from mapping.semantic_map import SemanticMap, SemanticMapParams, build_semantic_map
@@ -681,10 +682,14 @@ class ReplayResult:
 
 
 def semantic_params(value: Any) -> SemanticMapParams:
-    """The SemanticMapParams of a mission event's `semantic_map` entry (a dict with a nested
-    `rooms` dict); raises TypeError or MappingError on a wrong entry."""
-    if not isinstance(value, dict) or not isinstance(value.get("rooms", {}), dict):
+    """The SemanticMapParams of a mission event's `semantic_map` entry (a dict with nested
+    `rooms` and `fronts` dicts; an event recorded before fronts existed has none, and gets the
+    defaults); raises TypeError or MappingError on a wrong entry."""
+    if not isinstance(value, dict) or not all(
+        isinstance(value.get(name, {}), dict) for name in ("rooms", "fronts")
+    ):
         raise TypeError(f"semantic_map {value!r} is not a mapping")
     values = dict(value)
     rooms = RoomSegmentationParams(**values.pop("rooms", {}))
-    return SemanticMapParams(rooms=rooms, **values)
+    fronts = OpenFrontParams(**values.pop("fronts", {}))
+    return SemanticMapParams(rooms=rooms, fronts=fronts, **values)

@@ -195,6 +195,7 @@ def test_the_config_is_written_atomically(tmp_path: Path) -> None:
             "semantic_map.rooms.min_room_area_m2",
             "500",
         ),
+        ("semantic_map: {fronts: {passage_m: -1}}\n", "semantic_map.fronts.passage_m", "-1"),
     ],
 )
 def test_a_bad_entry_is_one_line_naming_file_key_and_value(

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from mapping.geometry import Odometry, Pose2D
+from mapping.open_fronts import OpenFrontParams
 from mapping.semantic_map import SemanticMapParams
 from mission.backends.ros2 import conversions as conv
 from mission.bags import BagError, BagTopics, BagWriter
@@ -257,9 +258,12 @@ def test_contact_events_mark_the_replayed_grid_and_a_bad_one_is_one_line(tmp_pat
 
 
 def test_the_semantic_map_params_travel_in_the_mission_event(tmp_path: Path) -> None:
-    params = TreeParams(semantic_map=SemanticMapParams(doorway_radius_m=0.4))
+    fronts = OpenFrontParams(enabled=False, max_gap_m=3.0)
+    params = TreeParams(semantic_map=SemanticMapParams(doorway_radius_m=0.4, fronts=fronts))
     info = mission_info(params, "default", 0, 0.2)
     assert semantic_params(json.loads(json.dumps(info["semantic_map"]))) == params.semantic_map
+    recorded_before_fronts = {k: v for k, v in info["semantic_map"].items() if k != "fronts"}
+    assert semantic_params(recorded_before_fronts).fronts == OpenFrontParams()
     t = BagTopics()
     with BagWriter(tmp_path / "bad") as bag:
         bag.write_json(t.mission, {"resolution_m": 0.05, "semantic_map": {"rooms": 3}}, 0.05)
