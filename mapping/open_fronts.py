@@ -3,8 +3,8 @@ cubicles. The room segmentation cannot cut them (a cubicle is as wide as its fro
 distance map has no neck there), but they are doors of the ground truth, whose doorway zone
 reaches 1 m either side; `front_zones` paints that zone.
 
-Pure numpy on an occupancy grid's masks; fronts are found along rows and along columns, so
-walls drawn at an angle have none.
+Pure array code on an occupancy grid's masks (the scan for candidates is compiled); fronts are
+found along rows and along columns, so walls drawn at an angle have none.
 """
 
 from __future__ import annotations
