@@ -20,7 +20,8 @@ from mapping.errors import MappingError
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 FREE_SHARE = 0.9
-"""Least share of a front's own cells that are free (a few scan speckles are allowed)."""
+"""Least share of a front's own cells that are free; the rest may be unknown (an occupied cell
+splits the gap in two)."""
 OPEN_SHARE = 0.8
 """Least share of a front's columns that stay free for `open_m` on the open side."""
 PASSAGE_SHARE = 0.9
@@ -73,12 +74,12 @@ def open_fronts(
     enabled).
 
     A front lies on one row (or column) between two occupied jambs `min_gap_m`..`max_gap_m`
-    apart, with its own cells free. On its open side both jambs end (no occupied cell in the
-    two rows beyond either, one cell to each side), its columns stay free for `open_m`, and a
-    passage runs along it (`passage_m`). On the other side lies an alcove: the free cells
-    entered through the gap, flooded within `depth_m` and `side_m` beyond the jambs, stay
-    inside that box, meet the row behind the front only within the gap, and reach at least
-    `min_depth_m` deep.
+    apart, with its own cells free (`FREE_SHARE`; none occupied). On its open side both jambs
+    end (no occupied cell in the two rows beyond either, one cell to each side), its columns
+    stay free for `open_m`, and a passage runs along it (`passage_m`). On the other side lies
+    an alcove: the free cells entered through the gap, flooded within `depth_m` and `side_m`
+    beyond the jambs, stay inside that box, meet the row behind the front only within the
+    gap, and reach at least `min_depth_m` deep.
     """
     free = np.asarray(free, dtype=bool)
     occupied = np.asarray(occupied, dtype=bool)
@@ -94,10 +95,15 @@ def open_fronts(
 def front_zones(
     fronts: np.ndarray, free: np.ndarray, resolution_m: float, radius_m: float
 ) -> np.ndarray:
-    """(H, W) bool: the `free` cells within `radius_m` [m] of a front cell, on either side."""
+    """(H, W) bool: the `free` cells within `radius_m` [m] of a front cell, on either side,
+    that are joined to it through such cells: as a door's zone, it does not reach through a
+    wall into a room beside the alcove."""
     if not fronts.any():
         return np.zeros(fronts.shape, dtype=bool)
-    return free & (distance_to_false(~fronts) * resolution_m <= radius_m)
+    near = (free | fronts) & (distance_to_false(~fronts) * resolution_m <= radius_m)
+    pieces, _ = ndimage.label(near, structure=_EIGHT)
+    joined = np.unique(pieces[fronts])
+    return free & np.isin(pieces, joined[joined > 0])
 
 
 def _row_fronts(

@@ -683,13 +683,14 @@ class ReplayResult:
 
 def semantic_params(value: Any) -> SemanticMapParams:
     """The SemanticMapParams of a mission event's `semantic_map` entry (a dict with nested
-    `rooms` and `fronts` dicts; an event recorded before fronts existed has none, and gets the
-    defaults); raises TypeError or MappingError on a wrong entry."""
+    `rooms` and `fronts` dicts; an event recorded before fronts existed has none, and its map is
+    rebuilt as it was made, without them); raises TypeError or MappingError on a wrong
+    entry."""
     if not isinstance(value, dict) or not all(
         isinstance(value.get(name, {}), dict) for name in ("rooms", "fronts")
     ):
         raise TypeError(f"semantic_map {value!r} is not a mapping")
     values = dict(value)
     rooms = RoomSegmentationParams(**values.pop("rooms", {}))
-    fronts = OpenFrontParams(**values.pop("fronts", {}))
+    fronts = OpenFrontParams(**values.pop("fronts", {"enabled": False}))
     return SemanticMapParams(rooms=rooms, fronts=fronts, **values)

@@ -67,11 +67,58 @@ def test_a_niche_shallower_than_the_least_depth_is_none() -> None:
 
 
 def test_a_gap_with_no_passage_along_it_is_none() -> None:
-    """The open side is a pocket as wide as one cubicle: no passage runs along the front."""
+    """The open side is a pocket only 0.1 m wider than one cubicle's front on each side: the
+    jambs end and the front's columns stay free, but no passage runs along it."""
     free = _cubicles()
     free[11:FRONT_ROW, :] = False
-    free[11:FRONT_ROW, 21:60] = True  # the first cubicle's width only
+    free[11:FRONT_ROW, 18:63] = True
     assert not _fronts(free).any()
+    free[11:FRONT_ROW, 8:73] = True  # 0.6 m beyond each jamb: a passage
+    assert _fronts(free)[FRONT_ROW, 21:60].all()
+
+
+def test_a_front_mostly_unseen_is_none() -> None:
+    """A few unknown cells on the front are allowed, half of it unknown is not."""
+    free = _cubicles()
+    occupied = ~free
+    free[FRONT_ROW, 21:24] = False
+    occupied[FRONT_ROW, 21:24] = False
+    assert open_fronts(free, occupied, RES, OpenFrontParams())[FRONT_ROW, 24:60].all()
+    free[FRONT_ROW, 21:40] = False
+    occupied[FRONT_ROW, 21:40] = False
+    assert not open_fronts(free, occupied, RES, OpenFrontParams())[:, :60].any()
+
+
+def test_a_front_whose_open_side_is_blocked_is_none() -> None:
+    """A bench 0.75 m in front of the first cubicle, as wide as its front."""
+    free = _cubicles()
+    free[FRONT_ROW - 15, 21:60] = False
+    fronts = _fronts(free)
+    assert not fronts[:, :60].any() and fronts[FRONT_ROW, 61:100].all()
+
+
+def test_an_alcove_that_opens_into_its_neighbour_is_none() -> None:
+    """A hole at the back of the first partition joins two cubicles: the flood through one
+    front reaches the other's front row, so neither is an alcove (even in a box wide enough
+    to hold both)."""
+    free = _cubicles()
+    free[FRONT_ROW + 30 : FRONT_ROW + 35, 60] = True
+    fronts = _fronts(free, OpenFrontParams(side_m=3.0))
+    assert not fronts[:, :100].any() and fronts[FRONT_ROW, 101:140].all()
+
+
+def test_an_alcove_wider_than_its_box_is_none() -> None:
+    """The last cubicle's back half widens 0.9 m beyond its right jamb, under a wall."""
+    free = _cubicles()
+    free[FRONT_ROW + 20 : FRONT_ROW + 40, 180:199] = True
+    assert _fronts(free)[FRONT_ROW, 141:180].all()  # the box reaches 1 m beyond the jambs
+    narrow = _fronts(free, OpenFrontParams(side_m=0.5))
+    assert not narrow[:, 141:].any() and narrow[FRONT_ROW, 101:140].all()
+
+
+def test_an_alcove_on_the_other_side_is_found_the_same() -> None:
+    free = _cubicles()
+    assert np.array_equal(_fronts(free[::-1].copy()), _fronts(free)[::-1])
 
 
 def test_columns_are_searched_as_rows() -> None:
@@ -100,6 +147,17 @@ def test_the_zone_reaches_the_radius_on_both_sides() -> None:
     for rows_off, inside in ((-19, True), (19, True), (-23, False), (23, False)):
         assert bool(zones[FRONT_ROW + rows_off, col]) is inside, rows_off
     assert not (zones & ~free).any()
+
+
+def test_the_zone_does_not_reach_through_a_wall() -> None:
+    """A room behind the first cubicle's left partition, with no opening to it, 0.5 m from
+    the front: free cells within the radius, but not joined to the front."""
+    free = _cubicles()
+    free[FRONT_ROW + 2 : FRONT_ROW + 30, 2:19] = True
+    fronts = _fronts(free)
+    assert fronts[FRONT_ROW, 21:60].all()
+    zones = front_zones(fronts, free, RES, 1.0)
+    assert zones[FRONT_ROW + 5, 21] and not zones[FRONT_ROW + 5, 18]
 
 
 def test_the_semantic_map_paints_a_doorway_at_each_front() -> None:

@@ -263,7 +263,7 @@ def test_the_semantic_map_params_travel_in_the_mission_event(tmp_path: Path) -> 
     info = mission_info(params, "default", 0, 0.2)
     assert semantic_params(json.loads(json.dumps(info["semantic_map"]))) == params.semantic_map
     recorded_before_fronts = {k: v for k, v in info["semantic_map"].items() if k != "fronts"}
-    assert semantic_params(recorded_before_fronts).fronts == OpenFrontParams()
+    assert semantic_params(recorded_before_fronts).fronts == OpenFrontParams(enabled=False)
     t = BagTopics()
     with BagWriter(tmp_path / "bad") as bag:
         bag.write_json(t.mission, {"resolution_m": 0.05, "semantic_map": {"rooms": 3}}, 0.05)
