@@ -1,7 +1,8 @@
 """Open fronts: the wide openings of alcoves off a passage, such as the fronts of a lab's
 cubicles. The room segmentation cannot cut them (a cubicle is as wide as its front, so the
 distance map has no neck there), but they are doors of the ground truth, whose doorway zone
-reaches 1 m either side; `front_zones` paints that zone.
+reaches 1 m either side; `front_zones` paints that zone, for the fronts that lie in a room
+painted corridor (`fronts_on_corridors`).
 
 Pure array code on an occupancy grid's masks (the scan for candidates is compiled); fronts are
 found along rows and along columns, so walls drawn at an angle have none.
@@ -104,6 +105,27 @@ def front_zones(
     pieces, _ = ndimage.label(near, structure=_EIGHT)
     joined = np.unique(pieces[fronts])
     return free & np.isin(pieces, joined[joined > 0])
+
+
+def fronts_on_corridors(
+    fronts: np.ndarray, rooms: np.ndarray, labels: dict[int, str]
+) -> np.ndarray:
+    """(H, W) bool: the connected pieces of `fronts` most of whose cells lie in rooms that
+    `labels` (room id → category) names corridor, on (H, W) int room ids `rooms` (0 = none).
+    Cubicles open onto a corridor or an aisle; a gap between two pieces of furniture, or at a
+    room's narrowing, lies inside an office or a lab."""
+    pieces, n = ndimage.label(fronts, structure=_EIGHT)
+    keep = np.zeros(fronts.shape, dtype=bool)
+    for index, box in enumerate(ndimage.find_objects(pieces), start=1):
+        if box is None:
+            continue
+        cells = pieces[box] == index
+        ids = rooms[box][cells]
+        ids = ids[ids > 0]
+        on_corridor = sum(labels.get(int(room_id)) == "corridor" for room_id in ids)
+        if ids.size and on_corridor > ids.size / 2:
+            keep[box] |= cells
+    return keep
 
 
 def _row_fronts(

@@ -14,7 +14,12 @@ from scipy import ndimage
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 from mapping.occupancy import OccupancyGrid
-from mapping.open_fronts import OpenFrontParams, front_zones, open_fronts
+from mapping.open_fronts import (
+    OpenFrontParams,
+    front_zones,
+    fronts_on_corridors,
+    open_fronts,
+)
 from mapping.rooms import (
     RoomSegmentationParams,
     grow_parts,
@@ -51,7 +56,8 @@ class SemanticMapParams:
     instead of `rooms.split_min_core_m2`: an office that the coarse hierarchy kept with its
     corridor (its core too small beside furniture) comes apart at its door.
     fronts: the open fronts of alcoves (`open_fronts`), which get a doorway zone although no
-    border of the rooms runs there.
+    border of the rooms runs there, where they lie in a room painted corridor
+    (`fronts_on_corridors`).
     """
 
     rooms: RoomSegmentationParams = field(default_factory=RoomSegmentationParams)
@@ -118,21 +124,22 @@ def annotate_layout(
     """Split the rooms of `layout` whose places disagree (`split_disagreeing_rooms`), fuse the
     places' beliefs per room, paint each room with its belief and the doorway zones at its
     doors (`layout.params`: door_max_width_m; same_category_door_max_width_m between rooms of
-    one category) and at the layout's open fronts."""
+    one category) and at the layout's open fronts that lie in rooms painted corridor."""
     p = layout.params
     rooms = split_disagreeing_rooms(layout, observations)
     beliefs = fuse_rooms(rooms, layout.geometry, list(observations))
+    labels = {rid: room_label(b) for rid, b in beliefs.items()}
+    resolution_m = layout.geometry.resolution_m
     doorways = doorway_zones(
         rooms,
         p.doorway_radius_m,
-        layout.geometry.resolution_m,
+        resolution_m,
         p.door_max_width_m,
-        {rid: room_label(b) for rid, b in beliefs.items()},
+        labels,
         p.same_category_door_max_width_m,
     )
-    doorways |= front_zones(
-        layout.fronts, rooms > 0, layout.geometry.resolution_m, p.doorway_radius_m
-    )
+    fronts = fronts_on_corridors(layout.fronts, rooms, labels)
+    doorways |= front_zones(fronts, rooms > 0, resolution_m, p.doorway_radius_m)
     categories = paint_categories(rooms, beliefs, doorways)
     return SemanticMap(layout.geometry, rooms, beliefs, categories, doorways, tuple(observations))
 

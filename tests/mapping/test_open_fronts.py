@@ -10,7 +10,7 @@ import pytest
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.map_files import MapFile
-from mapping.open_fronts import OpenFrontParams, front_zones, open_fronts
+from mapping.open_fronts import OpenFrontParams, front_zones, fronts_on_corridors, open_fronts
 from mapping.semantic import PlaceObservation
 from mapping.semantic_map import SemanticMapParams, build_semantic_map
 from perception.categories import CATEGORIES
@@ -172,6 +172,24 @@ def test_the_semantic_map_paints_a_doorway_at_each_front() -> None:
     assert painted[FRONT_ROW - 10, 40] == doorway and painted[FRONT_ROW + 10, 40] == doorway
     off = SemanticMapParams(fronts=OpenFrontParams(enabled=False))
     assert build_semantic_map(grid, places, off).categories[FRONT_ROW - 10, 40] != doorway
+    # the same gaps inside a room painted office are furniture or a narrowing, not fronts
+    probabilities = np.roll(
+        probabilities, CATEGORIES.index("office") - CATEGORIES.index("corridor")
+    )
+    offices = [PlaceObservation(p.pose, probabilities) for p in places]
+    assert build_semantic_map(grid, offices).categories[FRONT_ROW - 10, 40] != doorway
+
+
+def test_only_fronts_mostly_in_corridor_rooms_are_kept() -> None:
+    fronts = np.zeros((5, 12), dtype=bool)
+    fronts[2, 1:5] = True  # in room 1 (corridor)
+    fronts[2, 7:11] = True  # three cells in room 2 (office), one in room 1
+    rooms = np.zeros((5, 12), dtype=np.int32)
+    rooms[:, :8] = 1
+    rooms[:, 8:] = 2
+    kept = fronts_on_corridors(fronts, rooms, {1: "corridor", 2: "office"})
+    assert kept[2, 1:5].all() and not kept[2, 7:11].any()
+    assert not fronts_on_corridors(fronts, np.zeros_like(rooms), {1: "corridor"}).any()
 
 
 @pytest.mark.parametrize(
