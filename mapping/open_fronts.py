@@ -164,7 +164,7 @@ def _front_candidates(
     from n_pass beyond one jamb to n_pass beyond the other."""
     height, width = free.shape
     reach = max(n_open, n_pass, 2)
-    found = [(0, 0, 0, 0)]
+    found = [(0, 0, 0, 0)]  # numba types an empty list from its first item
     found.pop()
     for r in range(1, height - 1):
         c1 = -1

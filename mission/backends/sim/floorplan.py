@@ -79,10 +79,10 @@ def ground_truth_rooms(gt: np.ndarray) -> np.ndarray:
 
 
 def room_shapes(
-    room_labels: np.ndarray, doors: Sequence[Door] = (), door_zone: np.ndarray | None = None
+    room_labels: np.ndarray, doors: Sequence[Door], door_zone: np.ndarray
 ) -> list[RoomShape]:
     """Shape measures of every room id in a (H, W) int32 label image, with the `doors` between
-    the rooms and their (H, W) bool doorway zone (`world.doorway_zone`; none: no zone).
+    the rooms and their (H, W) bool doorway zone (`world.doorway_zone`).
 
     The width is 2·area/perimeter (the strip width of a long room, half the side of a
     square one), so elongation is about length/width for strips and 4 for squares."""
@@ -93,7 +93,7 @@ def room_shapes(
             continue
         room = room_labels[sl] == index + 1
         cells = int(room.sum())
-        in_zone = int(door_zone[sl][room].sum()) if door_zone is not None else 0
+        in_zone = int(door_zone[sl][room].sum())
         mask = np.pad(room, 1)
         area = float(cells) * CELL_M * CELL_M
         # scanned walls are ragged: measure the perimeter of the smoothed outline
@@ -132,7 +132,7 @@ def is_passage(shape: RoomShape) -> bool:
 
 
 def assign_categories(shapes: list[RoomShape], rng: np.random.Generator) -> dict[int, str]:
-    """A category per room id from its shape and size, drawn with `rng`.
+    """A category per room id from its shape, size and doors, drawn with `rng`.
 
     Long and narrow rooms are corridors (and so is a network of wider hallways, elongation
     ≥ `HALLWAY_ELONGATION`, such as office_d's 352 m² at 3.2 m), and so are passages
