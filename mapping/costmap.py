@@ -42,6 +42,12 @@ class CostmapParams:
     cell lies within this (at least the follower's SafetyParams.contact_m, the radius and
     1 cm; trees.exploration.TreeParams refuses less), so that whatever is planned there the
     follower will drive.
+    start_unseen_radius_m [m]: a depth camera sees nothing nearer than its minimum range (the
+    Xtion's 0.8 m), so a robot started in a corridor narrower than twice that has mapped
+    neither the walls beside it nor the floor between; its sweep leaves it at the waist of
+    two cones of seen floor, shut in by the unknown margin. Until it has left its start (no
+    point of its trail farther than its radius from the first), the cells within this
+    distance of the start count as trail (`start_zone`). 0 switches it off.
     """
 
     robot_radius_m: float = 0.18
@@ -51,10 +57,11 @@ class CostmapParams:
     unknown_is_lethal: bool = True
     unknown_margin_m: float = 0.0
     trail_clearance_m: float = 0.19
+    start_unseen_radius_m: float = 0.8
 
     def __post_init__(self) -> None:
         names = ("robot_radius_m", "inflation_margin_m", "wall_cost_scale", "unknown_margin_m")
-        for name in (*names, "trail_clearance_m"):
+        for name in (*names, "trail_clearance_m", "start_unseen_radius_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"{name} {value} must be finite and ≥ 0")
@@ -173,6 +180,31 @@ def trail_mask(path_xy_m: np.ndarray, geometry: GridGeometry) -> np.ndarray:
     cells = cells[geometry.contains(cells[:, 0], cells[:, 1])]
     mask[cells[:, 0], cells[:, 1]] = True
     return mask
+
+
+def start_zone(path_xy_m: np.ndarray, geometry: GridGeometry, params: CostmapParams) -> np.ndarray:
+    """(H, W) bool: while the robot has not left its start (every point of `path_xy_m`, (N, 2)
+    [m], within params.robot_radius_m of the first), the cells whose centre lies within
+    params.start_unseen_radius_m of that first point; else none."""
+    points = np.asarray(path_xy_m, dtype=np.float64).reshape(-1, 2)
+    zone = np.zeros(geometry.shape, dtype=bool)
+    if points.shape[0] == 0 or params.start_unseen_radius_m <= 0.0:
+        return zone
+    x0, y0 = points[0]
+    if np.hypot(points[:, 0] - x0, points[:, 1] - y0).max() > params.robot_radius_m:
+        return zone
+    r = params.start_unseen_radius_m
+    corners = geometry.world_to_cell(np.array([x0 - r, x0 + r]), np.array([y0 - r, y0 + r]))
+    (r0, c0), (r1, c1) = corners
+    r0, c0 = max(int(r0), 0), max(int(c0), 0)
+    r1, c1 = min(int(r1) + 1, geometry.height), min(int(c1) + 1, geometry.width)
+    if r0 >= r1 or c0 >= c1:
+        return zone
+    rows, cols = np.mgrid[r0:r1, c0:c1]
+    xy = geometry.cell_to_world(rows, cols)
+    inside = np.hypot(xy[..., 0] - x0, xy[..., 1] - y0) <= r + 1e-9
+    zone[r0:r1, c0:c1] = inside
+    return zone
 
 
 def _near(mask: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mapping.astar import PlannedPath, cost_to_go, plan_path
-from mapping.costmap import CostMap, CostmapParams, build_costmap, trail_mask
+from mapping.costmap import CostMap, CostmapParams, build_costmap, start_zone, trail_mask
 from mapping.errors import NoFrontierError, NoPathError
 from mapping.frontiers import (
     Blacklist,
@@ -59,8 +59,12 @@ def build_costmap_of(
     grid: OccupancyGrid, params: ExplorationParams, trail_xy_m: np.ndarray | None = None
 ) -> CostMap:
     """The inflated cost map of the grid's current belief, with the margins waived along
-    `trail_xy_m` ((N, 2) [m], the positions the robot drove through) when given."""
-    trail = None if trail_xy_m is None else trail_mask(trail_xy_m, grid.geometry)
+    `trail_xy_m` ((N, 2) [m], the positions the robot drove through) when given, and on the
+    unseen cells around the start while the robot has not left it (costmap.start_zone)."""
+    trail = None
+    if trail_xy_m is not None:
+        trail = trail_mask(trail_xy_m, grid.geometry)
+        trail |= start_zone(trail_xy_m, grid.geometry, params.costmap)
     return build_costmap(
         grid.occupied_mask(), grid.unknown_mask(), grid.geometry, params.costmap, trail
     )
@@ -81,7 +85,10 @@ def choose_goal(
     When no frontier is reachable on the inflated cost map and the robot's trail
     (`trail_xy_m`, (N, 2) [m]) is given, the frontiers are scored again on the cost map with
     the margins waived along the trail: a gap the robot came in through can look narrower
-    from inside, and would shut it in. Such a choice has `squeeze` set.
+    from inside, and would shut it in. So they are, too, when the robot has not left its
+    start and every reachable frontier lies at a place already observed: it may stand in a
+    corridor too narrow for its camera to see the walls beside it (costmap.start_zone). Such
+    a choice has `squeeze` set.
     Raises NoFrontierError when none is reachable or all reachable ones are blacklisted or
     visited (the message says which)."""
     masks = _Masks(
@@ -93,28 +100,43 @@ def choose_goal(
     )
     costmap = build_costmap_of(grid, params)
     scored, why = _score_from(grid, robot, costmap, params, masks)
+    fresh = _unvisited(scored, visited_xy_m, params.visited_radius_m)
     squeeze = False
-    if not scored and trail_xy_m is not None:
+    if trail_xy_m is not None and (
+        not scored or (not fresh and _at_start(grid, trail_xy_m, params))
+    ):
         costmap = build_costmap_of(grid, params, trail_xy_m)
         scored, why = _score_from(grid, robot, costmap, params, masks)
+        fresh = _unvisited(scored, visited_xy_m, params.visited_radius_m)
         squeeze = True
     if not scored:
         raise NoFrontierError("no reachable frontier left to explore" + why)
-    fresh = [
-        s
-        for s in scored
-        if all(
-            math.hypot(s.frontier.goal_xy_m[0] - x, s.frontier.goal_xy_m[1] - y)
-            > params.visited_radius_m
-            for x, y in visited_xy_m
-        )
-    ]
     if not fresh:
         raise NoFrontierError(
             f"no frontier left to explore ({len(scored)} scored, all at places already observed)"
         )
     chosen = select_goal(fresh, blacklist, now_s, current_goal_xy_m, params.hysteresis)
     return GoalChoice(chosen, fresh, costmap, squeeze)
+
+
+def _at_start(grid: OccupancyGrid, trail_xy_m: np.ndarray, params: ExplorationParams) -> bool:
+    """Whether the robot has not left its start and has unseen cells around it there."""
+    zone = start_zone(trail_xy_m, grid.geometry, params.costmap)
+    return bool((zone & grid.unknown_mask()).any())
+
+
+def _unvisited(
+    scored: list[ScoredFrontier], visited_xy_m: tuple[tuple[float, float], ...], radius_m: float
+) -> list[ScoredFrontier]:
+    """The scored frontiers whose goal lies farther than radius_m [m] from every visited place."""
+    return [
+        s
+        for s in scored
+        if all(
+            math.hypot(s.frontier.goal_xy_m[0] - x, s.frontier.goal_xy_m[1] - y) > radius_m
+            for x, y in visited_xy_m
+        )
+    ]
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from mapping.costmap import CostmapParams, build_costmap, trail_mask
+from mapping.costmap import CostmapParams, build_costmap, start_zone, trail_mask
 from mapping.errors import MappingError
 from mapping.geometry import GridGeometry
 
@@ -178,3 +178,17 @@ def test_the_cost_map_of_a_real_plan_equals_the_per_cell_computation(
         finite = np.isfinite(cost)
         assert 0.1 < finite.mean() < 0.95  # both lethal and open cells to compare
         assert len(np.unique(cost[finite])) > (10 if params.wall_cost_scale > 0 else 0)
+
+
+def test_the_start_zone_is_the_disc_around_the_start_until_the_robot_leaves_it() -> None:
+    geo = GridGeometry(0.05, 0.0, 0.0, 80, 80)
+    params = CostmapParams(start_unseen_radius_m=0.8)
+    zone = start_zone(np.array([[2.0, 2.0], [2.1, 2.05]]), geo, params)  # turned on the spot
+    xy = geo.cell_to_world(*np.nonzero(zone))
+    assert np.hypot(xy[:, 0] - 2.0, xy[:, 1] - 2.0).max() <= 0.8
+    assert zone.sum() == pytest.approx(np.pi * 0.8**2 / 0.05**2, rel=0.05)
+    assert not start_zone(np.array([[2.0, 2.0], [2.3, 2.0]]), geo, params).any()  # it left
+    off = CostmapParams(start_unseen_radius_m=0.0)
+    assert not start_zone(np.array([[2.0, 2.0]]), geo, off).any()
+    with pytest.raises(MappingError, match="start_unseen_radius_m -1"):
+        CostmapParams(start_unseen_radius_m=-1.0)

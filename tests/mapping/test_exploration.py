@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from mapping.frontiers import Blacklist
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.occupancy import OccupancyGrid
 from perception.sensors import LaserScan
+from trees.exploration import MISSION_EXPLORATION
 
 
 def _room_grid(open_east: bool) -> OccupancyGrid:
@@ -134,3 +136,44 @@ def test_deep_in_a_passage_too_narrow_for_the_margin_the_trail_leads_out() -> No
     trail = np.array([[4.5, 1.025], [3.025, 1.025]])  # it drove in from the east
     choice = choose_goal(grid, robot, Blacklist(), 0.0, ExplorationParams(), trail_xy_m=trail)
     assert choice.squeeze and choice.chosen.frontier.goal_xy_m[0] > 4.5
+
+
+def _narrow_corridor_start() -> tuple[OccupancyGrid, Pose2D]:
+    """A corridor 1.05 m wide along x, as the first 8-view sweep leaves it: the robot's camera
+    sees nothing nearer than 0.8 m, so the walls beside it are unmapped and the floor it has
+    seen is two cones, 43° either side of the corridor's axis, meeting at the robot; the walls
+    are mapped from 0.6 m along the axis on. 2 m west the corridor ends; 3 m east it goes on
+    unseen."""
+    geo = GridGeometry(0.05, 0.0, -1.0, 160, 61)
+    log_odds = np.zeros(geo.shape, np.float32)
+    robot = Pose2D(4.025, 0.525, 0.0)
+    rows, cols = np.mgrid[0 : geo.height, 0 : geo.width]
+    xy = geo.cell_to_world(rows, cols)
+    dx, y = xy[..., 0] - robot.x_m, xy[..., 1]
+    inside = (y > 0.0) & (y < 1.05)
+    seen = inside & (np.abs(y - robot.y_m) <= np.tan(np.radians(43.0)) * np.abs(dx) + 0.03)
+    log_odds[seen & (dx >= -2.0) & (dx <= 3.0)] = -2.0
+    walls = ((y > -0.05) & (y < 0.0)) | ((y > 1.05) & (y < 1.1))
+    log_odds[walls & (np.abs(dx) >= 0.6) & (dx >= -2.05) & (dx <= 3.0)] = 3.0
+    log_odds[(dx >= -2.05) & (dx < -2.0) & (y > -0.05) & (y < 1.1)] = 3.0  # the west end
+    return OccupancyGrid(geo, log_odds), robot
+
+
+def test_started_in_a_corridor_narrower_than_the_camera_sees_the_robot_drives_out() -> None:
+    grid, robot = _narrow_corridor_start()
+    params = MISSION_EXPLORATION  # the mission's margins: 0.10 m on obstacles, 0.25 m on unknown
+    start = np.array([[robot.x_m, robot.y_m]])
+    visited = ((robot.x_m, robot.y_m),)
+    with pytest.raises(NoFrontierError):
+        choose_goal(grid, robot, Blacklist(), 0.0, params, visited_xy_m=visited)
+    choice = choose_goal(
+        grid, robot, Blacklist(), 0.0, params, visited_xy_m=visited, trail_xy_m=start
+    )
+    assert choice.squeeze
+    gx, gy = choice.chosen.frontier.goal_xy_m
+    assert gx - robot.x_m > 2.0 and 0.2 < gy < 0.85  # down the corridor, not at the start
+    path = plan_to(choice.costmap, robot, (gx, gy))
+    assert np.allclose(path.points_m[-1], (gx, gy), atol=0.05)
+    off = replace(params, costmap=replace(params.costmap, start_unseen_radius_m=0.0))
+    with pytest.raises(NoFrontierError):
+        choose_goal(grid, robot, Blacklist(), 0.0, off, visited_xy_m=visited, trail_xy_m=start)
