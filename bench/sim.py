@@ -1,7 +1,9 @@
 """Simulator figures: ms per RGB-D frame (ours, one render pass, against mujoco.Renderer's two
 passes side by side), ms per 160×120 sensing depth frame (ours, culled, against
-mujoco.Renderer's depth pass), seconds per 8-view sweep, seconds to build the default world,
-peak memory.
+mujoco.Renderer's depth pass), the sensing frame with Mesa's rasteriser in the drawing thread
+(LP_NUM_THREADS=0, our default) against Mesa's own default of one thread per core (each in a
+child process: Mesa reads the variable once), seconds per 8-view sweep, seconds to build the
+default world, peak memory.
 
     python -m bench.sim [--world default] [--frames 40]
 
@@ -12,7 +14,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import resource
+import subprocess
+import sys
 import time
 from typing import Any
 
@@ -91,11 +96,28 @@ def _peer_ms(
         renderer.close()
 
 
+def _child_depth_ms(world: str, frames: int, rasteriser_threads: int) -> float:
+    """ms per sensing depth frame in a child process with LP_NUM_THREADS set."""
+    env = {**os.environ, "LP_NUM_THREADS": str(rasteriser_threads)}
+    args = ["--world", world, "--frames", str(frames), "--sensing-only"]
+    done = subprocess.run(
+        [sys.executable, "-m", "bench.sim", *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return float(done.stdout.split()[-1])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--world", default="default", help="world spec (default: default)")
     parser.add_argument("--frames", type=int, default=40, help="frames per figure")
     parser.add_argument("--sweeps", type=int, default=5, help="8-view sweeps to time")
+    parser.add_argument(
+        "--sensing-only", action="store_true", help="print only ms per sensing depth frame"
+    )
     args = parser.parse_args()
     backend_name = choose_gl_backend()
     rng = np.random.default_rng(0)
@@ -108,6 +130,9 @@ def main() -> None:
     model = load_model(build_scene(world))
     build_scene_s = time.perf_counter() - start
     poses = _poses(world, args.frames, rng)
+    if args.sensing_only:
+        print(f"{_ours_depth_ms(model, poses, 160, 120):.3f}")
+        return
 
     print(f"# Simulator ({args.world}, MUJOCO_GL={backend_name}, {model.ngeom} geoms)\n")
     print("| figure | ours | mujoco.Renderer (peer) | peer / ours |")
@@ -122,6 +147,13 @@ def main() -> None:
     ours = _ours_depth_ms(model, poses, 160, 120)
     peer = _peer_ms(model, poses, 160, 120, colour=False)
     print(f"| ms per sensing depth frame 160×120 | {ours:.1f} | {peer:.1f} | {peer / ours:.2f} |")
+    cores = os.cpu_count() or 1
+    one = _child_depth_ms(args.world, args.frames, 0)
+    per_core = _child_depth_ms(args.world, args.frames, cores)
+    print(
+        f"| ms per sensing depth frame, LP_NUM_THREADS=0 (peer: {cores}, Mesa's default) "
+        f"| {one:.2f} | {per_core:.2f} | {per_core / one:.2f} |"
+    )
 
     with SimBackend(world) as sim:
         sweep(sim, poses[0].x_m, poses[0].y_m, 0.0)  # warm-up (starts the renderer)

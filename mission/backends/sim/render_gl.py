@@ -4,6 +4,13 @@ MuJoCo reads `MUJOCO_GL` once, when it is first imported, so every simulator mod
 mujoco through `import_mujoco()`. Unset → EGL (Mesa's software renderer on a machine with
 no GPU), with OSMesa as the fallback when an EGL context cannot start; an explicit value is
 honoured as given. An EGL renderer must be used from the thread that created it.
+
+Mesa's software rasteriser (llvmpipe) splits each frame among one thread per core by default.
+For this simulator's small frames (160×120 sensing, 320×240 views) handing the tiles out costs
+more than it saves, and those threads take the core that the room segmentation and the
+classifier run on, so `LP_NUM_THREADS` defaults to 0 (rasterise in the drawing thread); a value
+already set is honoured. The frames are bit-identical either way (`python -m bench.sim` times
+both).
 """
 
 from __future__ import annotations
@@ -17,6 +24,9 @@ from mission.backends.sim.errors import RenderError
 
 GL_BACKENDS: tuple[str, ...] = ("egl", "osmesa")
 """Values of MUJOCO_GL that render off-screen without a display."""
+
+RASTERISER_THREADS = "LP_NUM_THREADS"
+"""Mesa's variable for llvmpipe's rasteriser threads, read once when a GL context first starts."""
 
 _PROBE = (
     "import os; os.environ['MUJOCO_GL'] = {backend!r}\n"
@@ -44,13 +54,15 @@ def _backend_starts(backend: str) -> bool:
 
 
 def choose_gl_backend() -> str:
-    """The GL backend MuJoCo will use; sets `MUJOCO_GL` when it was unset.
+    """The GL backend MuJoCo will use; sets `MUJOCO_GL` when it was unset, and
+    `LP_NUM_THREADS` to 0 when it was unset (module docstring).
 
     Raises RenderError naming the value when MUJOCO_GL is set to something that cannot
     render off-screen, or when it is unset and neither EGL nor OSMesa can start.
     """
     if "mujoco" in sys.modules:
         return _imported_backend()
+    os.environ.setdefault(RASTERISER_THREADS, "0")
     value = os.environ.get("MUJOCO_GL")
     if value is not None:
         backend = value.strip().lower()

@@ -182,6 +182,25 @@ def test_an_unset_mujoco_gl_picks_a_backend_that_starts() -> None:
     assert backend in ("egl", "osmesa") and env_value == backend
 
 
+@pytest.mark.parametrize(("given", "expected"), [(None, "0"), ("3", "3")])
+def test_mesa_rasterises_in_the_drawing_thread_unless_told_otherwise(
+    given: str | None, expected: str
+) -> None:
+    code = (
+        "import os\n"
+        "from mission.backends.sim.render_gl import choose_gl_backend\n"
+        "choose_gl_backend(); print(os.environ['LP_NUM_THREADS'])\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "LP_NUM_THREADS"}
+    if given is not None:
+        env["LP_NUM_THREADS"] = given
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, cwd=ROOT, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == expected
+
+
 @pytest.mark.skipif(
     ctypes.util.find_library("OSMesa") is None, reason="OSMesa (libosmesa6) is not installed"
 )
