@@ -3,7 +3,8 @@
 Cells closer to an obstacle than the robot radius plus a margin are lethal (cost +inf); the rest
 cost 1 per metre travelled, plus an optional extra cost near walls that decays exponentially
 with the clearance, so paths keep to the middle of corridors when asked to. Along the robot's
-own trail only the robot's radius and 1 cm count: where its body has been, it fits.
+own trail only the robot's radius and 1 cm count: where its body has been, it fits (and so
+around its start, before it has moved: `start_zone`).
 """
 
 from __future__ import annotations
@@ -185,7 +186,7 @@ def trail_mask(path_xy_m: np.ndarray, geometry: GridGeometry) -> np.ndarray:
 def start_zone(path_xy_m: np.ndarray, geometry: GridGeometry, params: CostmapParams) -> np.ndarray:
     """(H, W) bool: while the robot has not left its start (every point of `path_xy_m`, (N, 2)
     [m], within params.robot_radius_m of the first), the cells whose centre lies within
-    params.start_unseen_radius_m of that first point; else none."""
+    params.start_unseen_radius_m of the centre of the first point's cell; else none."""
     points = np.asarray(path_xy_m, dtype=np.float64).reshape(-1, 2)
     zone = np.zeros(geometry.shape, dtype=bool)
     if points.shape[0] == 0 or params.start_unseen_radius_m <= 0.0:
@@ -193,18 +194,11 @@ def start_zone(path_xy_m: np.ndarray, geometry: GridGeometry, params: CostmapPar
     x0, y0 = points[0]
     if np.hypot(points[:, 0] - x0, points[:, 1] - y0).max() > params.robot_radius_m:
         return zone
-    r = params.start_unseen_radius_m
-    corners = geometry.world_to_cell(np.array([x0 - r, x0 + r]), np.array([y0 - r, y0 + r]))
-    (r0, c0), (r1, c1) = corners
-    r0, c0 = max(int(r0), 0), max(int(c0), 0)
-    r1, c1 = min(int(r1) + 1, geometry.height), min(int(c1) + 1, geometry.width)
-    if r0 >= r1 or c0 >= c1:
+    row, col = (int(v) for v in geometry.world_to_cell(x0, y0))
+    if not bool(geometry.contains(row, col)):
         return zone
-    rows, cols = np.mgrid[r0:r1, c0:c1]
-    xy = geometry.cell_to_world(rows, cols)
-    inside = np.hypot(xy[..., 0] - x0, xy[..., 1] - y0) <= r + 1e-9
-    zone[r0:r1, c0:c1] = inside
-    return zone
+    zone[row, col] = True
+    return _near(zone, params.start_unseen_radius_m, geometry.resolution_m)
 
 
 def _near(mask: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:

@@ -183,12 +183,12 @@ def test_the_cost_map_of_a_real_plan_equals_the_per_cell_computation(
 def test_the_start_zone_is_the_disc_around_the_start_until_the_robot_leaves_it() -> None:
     geo = GridGeometry(0.05, 0.0, 0.0, 80, 80)
     params = CostmapParams(start_unseen_radius_m=0.8)
-    zone = start_zone(np.array([[2.0, 2.0], [2.1, 2.05]]), geo, params)  # turned on the spot
+    zone = start_zone(np.array([[2.025, 2.025], [2.1, 2.05]]), geo, params)  # turned in place
     xy = geo.cell_to_world(*np.nonzero(zone))
-    assert np.hypot(xy[:, 0] - 2.0, xy[:, 1] - 2.0).max() <= 0.8
+    assert np.hypot(xy[:, 0] - 2.025, xy[:, 1] - 2.025).max() <= 0.8 + 1e-9
     assert zone.sum() == pytest.approx(np.pi * 0.8**2 / 0.05**2, rel=0.05)
-    assert not start_zone(np.array([[2.0, 2.0], [2.3, 2.0]]), geo, params).any()  # it left
+    assert not start_zone(np.array([[2.025, 2.025], [2.33, 2.025]]), geo, params).any()  # left
     off = CostmapParams(start_unseen_radius_m=0.0)
-    assert not start_zone(np.array([[2.0, 2.0]]), geo, off).any()
+    assert not start_zone(np.array([[2.025, 2.025]]), geo, off).any()
     with pytest.raises(MappingError, match="start_unseen_radius_m -1"):
         CostmapParams(start_unseen_radius_m=-1.0)
