@@ -31,8 +31,9 @@ class PlannedPath:
     """A collision-free path in the map frame.
 
     points_m: (N, 2) float64 (x, y) [m], from the start position to the goal position, after
-    line-of-sight shortcutting. cells: (M, 2) int64 (row, col) of the optimal grid path before
-    shortcutting. cost: that grid path's cost [m weighted by the cost map].
+    line-of-sight shortcutting; a start inside the inflated zone is followed by the centre of
+    the traversable cell it escapes to. cells: (M, 2) int64 (row, col) of the optimal grid
+    path before shortcutting. cost: that grid path's cost [m weighted by the cost map].
     """
 
     points_m: np.ndarray
@@ -65,6 +66,7 @@ def plan_path(
         raise NoPathError(f"no path {where}: {err}") from err
     if not np.isfinite(costmap.cost[goal]):
         raise NoPathError(f"no path {where}: the goal lies in an inflated obstacle")
+    robot_cell = start
     start = _escape(costmap, start, where)
     cells, cost = grid_astar(costmap.cost, start, goal, costmap.geometry.resolution_m)
     if cells.shape[0] == 0:
@@ -75,8 +77,13 @@ def plan_path(
     else:
         pts_cells = cells
     points = costmap.geometry.cell_to_world(pts_cells[:, 0], pts_cells[:, 1])
-    points[0] = start_xy_m
     points[-1] = goal_xy_m
+    if start == robot_cell:
+        points[0] = start_xy_m
+    else:
+        # Leave the inflated zone by the escape cell first: a straight line from the start to
+        # the next waypoint would run on through the zone, beside the obstacle that made it.
+        points = np.vstack([np.asarray(start_xy_m, dtype=np.float64), points])
     return PlannedPath(points_m=points, cells=cells, cost=cost)
 
 
