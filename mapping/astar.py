@@ -66,9 +66,8 @@ def plan_path(
         raise NoPathError(f"no path {where}: {err}") from err
     if not np.isfinite(costmap.cost[goal]):
         raise NoPathError(f"no path {where}: the goal lies in an inflated obstacle")
-    robot_cell = start
-    start = _escape(costmap, start, where)
-    cells, cost = grid_astar(costmap.cost, start, goal, costmap.geometry.resolution_m)
+    first = _escape(costmap, start, where)
+    cells, cost = grid_astar(costmap.cost, first, goal, costmap.geometry.resolution_m)
     if cells.shape[0] == 0:
         raise NoPathError(f"no path {where}: the goal is not reachable")
     if shortcut:
@@ -78,7 +77,7 @@ def plan_path(
         pts_cells = cells
     points = costmap.geometry.cell_to_world(pts_cells[:, 0], pts_cells[:, 1])
     points[-1] = goal_xy_m
-    if start == robot_cell:
+    if first == start:
         points[0] = start_xy_m
     else:
         # Leave the inflated zone by the escape cell first: a straight line from the start to
