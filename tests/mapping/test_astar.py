@@ -14,9 +14,7 @@ from skimage.graph import MCP_Geometric
 from mapping.astar import START_ESCAPE_M, cost_to_go, grid_astar, plan_path
 from mapping.costmap import CostMap, CostmapParams, build_costmap
 from mapping.errors import MappingError, NoPathError
-from mapping.geometry import GridGeometry, Pose2D
-from motion.path_follower import FollowerParams, follow_path
-from motion.safety import SafetyParams
+from mapping.geometry import GridGeometry
 
 RES = 0.05
 
@@ -76,7 +74,7 @@ def _beside_a_wall() -> tuple[CostMap, tuple[float, float], tuple[float, float]]
     """A wall (the cells of row 30, x 0.5–2.0 m) and a start just before its end, 0.23 m to
     the side of its line and 0.26 m from its first cell, inside the 0.28 m lethal zone, with
     the goal straight on past its far end: office_b seed 2's robot, driving along a cabinet
-    it had just mapped."""
+    it had just mapped (tests/motion drives the follower there)."""
     occ = np.zeros((60, 80), dtype=bool)
     occ[30, 10:40] = True
     geo = GridGeometry(RES, 0.0, 0.0, 80, 60)
@@ -107,36 +105,6 @@ def test_a_start_in_the_inflated_zone_leaves_it_by_its_escape_cell_first() -> No
         for a, b in zip(path.points_m[1:-2], path.points_m[2:-1], strict=True)
     )
     assert _crosses_lethal(cm, path.points_m[0], path.points_m[2])
-
-
-def _follow(path: np.ndarray, start: tuple[float, float], obstacles: np.ndarray):
-    """Drive the path follower along `path` from `start` (heading +x) with the safety check
-    against `obstacles` (K, 2) [m], integrating its commands at 5 Hz; returns (arrived,
-    blocked, the closest any pose came to an obstacle [m])."""
-    pose, progress, closest = Pose2D(*start, 0.0), 0.0, math.inf
-    for _ in range(300):
-        out = follow_path(pose, path, progress, FollowerParams(), obstacles, SafetyParams())
-        if out.arrived or out.blocked:
-            return out.arrived, out.blocked, closest
-        progress = out.progress_m
-        v, w = out.command.linear_mps, out.command.angular_radps
-        yaw = pose.yaw_rad + 0.1 * w
-        pose = Pose2D(
-            pose.x_m + 0.2 * v * math.cos(yaw), pose.y_m + 0.2 * v * math.sin(yaw), yaw + 0.1 * w
-        )
-        closest = min(closest, float(np.hypot(*(obstacles - (pose.x_m, pose.y_m)).T).min()))
-    return False, False, closest
-
-
-def test_the_follower_drives_out_of_the_zone_where_the_straight_line_was_blocked() -> None:
-    cm, start, goal = _beside_a_wall()
-    wall = cm.geometry.cell_to_world(*np.nonzero(cm.clearance_m == 0.0))  # the wall's cells
-    path = plan_path(cm, start, goal).points_m
-    arrived, blocked, closest = _follow(path, start, wall)
-    assert arrived and not blocked
-    assert closest >= SafetyParams().contact_m
-    # The path as it was planned before, straight on from the start: no clear way ahead.
-    assert _follow(np.delete(path, 1, axis=0), start, wall)[1]
 
 
 def test_wavefront_equals_astar_costs() -> None:

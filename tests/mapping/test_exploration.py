@@ -8,13 +8,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from mapping.costmap import CostmapParams
 from mapping.errors import NoFrontierError, NoPathError
 from mapping.exploration import ExplorationParams, choose_goal, plan_to
 from mapping.frontiers import Blacklist
 from mapping.geometry import GridGeometry, Pose2D
 from mapping.occupancy import OccupancyGrid
 from perception.sensors import LaserScan
-from trees.exploration import MISSION_EXPLORATION
 
 
 def _room_grid(open_east: bool) -> OccupancyGrid:
@@ -161,7 +161,10 @@ def _narrow_corridor_start() -> tuple[OccupancyGrid, Pose2D]:
 
 def test_started_in_a_corridor_narrower_than_the_camera_sees_the_robot_drives_out() -> None:
     grid, robot = _narrow_corridor_start()
-    params = MISSION_EXPLORATION  # the mission's margins: 0.10 m on obstacles, 0.25 m on unknown
+    # The mission's margins (trees.exploration): 0.10 m on obstacles, 0.25 m on unknown.
+    params = ExplorationParams(
+        costmap=CostmapParams(inflation_margin_m=0.10, unknown_margin_m=0.25)
+    )
     start = np.array([[robot.x_m, robot.y_m]])
     visited = ((robot.x_m, robot.y_m),)
     with pytest.raises(NoFrontierError):

@@ -9,9 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mapping.geometry import Pose2D
+from mapping.astar import plan_path
+from mapping.costmap import CostmapParams, build_costmap
+from mapping.geometry import GridGeometry, Pose2D
 from motion.errors import MotionError
 from motion.path_follower import FollowerParams, follow_path
+from motion.safety import SafetyParams
 
 DT_S = 0.1
 
@@ -78,3 +81,40 @@ def test_bad_paths_are_refused(bad: np.ndarray) -> None:
 def test_bad_parameters_are_named() -> None:
     with pytest.raises(MotionError, match="lookahead_m=-1"):
         FollowerParams(lookahead_m=-1.0)
+
+
+def _follow_safely(path: np.ndarray, pose: Pose2D, obstacles: np.ndarray):
+    """Drive the follower along `path` with the safety check against `obstacles` (K, 2) [m],
+    integrating its commands at 5 Hz; returns (arrived, blocked, the closest any pose came
+    to an obstacle [m])."""
+    progress, closest = 0.0, math.inf
+    for _ in range(300):
+        out = follow_path(pose, path, progress, FollowerParams(), obstacles, SafetyParams())
+        if out.arrived or out.blocked:
+            return out.arrived, out.blocked, closest
+        progress = out.progress_m
+        v, w = out.command.linear_mps, out.command.angular_radps
+        yaw = pose.yaw_rad + 0.1 * w
+        pose = Pose2D(
+            pose.x_m + 0.2 * v * math.cos(yaw), pose.y_m + 0.2 * v * math.sin(yaw), yaw + 0.1 * w
+        )
+        closest = min(closest, float(np.hypot(*(obstacles - (pose.x_m, pose.y_m)).T).min()))
+    return False, False, closest
+
+
+def test_a_path_planned_from_inside_the_inflated_zone_is_driven_out_of_it() -> None:
+    """office_b seed 2: driving along a cabinet it had just mapped, the robot stands 0.23 m
+    beside the cabinet's line and 0.26 m from its corner, inside the planner's 0.28 m zone
+    (tests/mapping/test_astar.py plans this)."""
+    occ = np.zeros((60, 80), dtype=bool)
+    occ[30, 10:40] = True  # the cabinet, x 0.5–2.0 m
+    geo = GridGeometry(0.05, 0.0, 0.0, 80, 60)
+    cm = build_costmap(occ, np.zeros_like(occ), geo, CostmapParams(inflation_margin_m=0.10))
+    start = Pose2D(0.525 - 0.12, 1.525 - 0.23, 0.0)
+    wall = geo.cell_to_world(*np.nonzero(occ))
+    path = plan_path(cm, (start.x_m, start.y_m), (3.0, start.y_m)).points_m
+    arrived, blocked, closest = _follow_safely(path, start, wall)
+    assert arrived and not blocked
+    assert closest >= SafetyParams().contact_m
+    # Without the escape cell (the path as planned before), straight on: no clear way ahead.
+    assert _follow_safely(np.delete(path, 1, axis=0), start, wall)[1]
