@@ -27,7 +27,7 @@ from mapping.geometry import Pose2D
 from mission.backends.sim.backend import SimBackend
 from mission.backends.sim.camera import RgbdCamera, load_model
 from mission.backends.sim.capture import sweep
-from mission.backends.sim.render_gl import choose_gl_backend, import_mujoco
+from mission.backends.sim.render_gl import RASTERISER_THREADS, choose_gl_backend, import_mujoco
 from mission.backends.sim.scene import CAMERA_NAME, ROBOT_BODY, build_scene
 from mission.backends.sim.world import World
 from mission.backends.sim.worldspec import load_world
@@ -98,7 +98,7 @@ def _peer_ms(
 
 def _child_depth_ms(world: str, frames: int, rasteriser_threads: int) -> float:
     """ms per sensing depth frame in a child process with LP_NUM_THREADS set."""
-    env = {**os.environ, "LP_NUM_THREADS": str(rasteriser_threads)}
+    env = {**os.environ, RASTERISER_THREADS: str(rasteriser_threads)}
     args = ["--world", world, "--frames", str(frames), "--sensing-only"]
     done = subprocess.run(
         [sys.executable, "-m", "bench.sim", *args],
