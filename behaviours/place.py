@@ -120,7 +120,8 @@ class SegmentRooms(py_trees.behaviour.Behaviour):
 
 class AnnotateMap(py_trees.behaviour.Behaviour):
     """Add the place to the semantic map: fuse its classification into the rooms that
-    SegmentRooms found (waiting for them if they are not ready).
+    SegmentRooms found (waiting for them if they are not ready). A place with no room within
+    1 m yet (its surroundings not mapped) is kept and joins a room in a later layout.
 
     Blackboard: reads PLACE_CLASSIFICATION, PLACE_POSE, PLACE_ROOMS, MAP_SEMANTIC;
     writes MAP_SEMANTIC (mapping.semantic_map.SemanticMap). SUCCESS. Within the tick: tens
@@ -144,9 +145,13 @@ class AnnotateMap(py_trees.behaviour.Behaviour):
         layout = self.bb.get(keys.PLACE_ROOMS).result()
         semantic = annotate_layout(layout, (*before, observation))
         self.bb.set(keys.MAP_SEMANTIC, semantic)
+        waiting = len(semantic.observations) - sum(
+            len(b.observations) for b in semantic.beliefs.values()
+        )
         self.feedback_message = (
             f"{len(semantic.observations)} places in {len(semantic.beliefs)} of "
             f"{int(semantic.rooms.max(initial=0))} rooms"
+            + (f", {waiting} in no room yet" if waiting else "")
         )
         return Status.SUCCESS
 

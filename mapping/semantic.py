@@ -93,9 +93,11 @@ def fuse_log_probabilities(
     return post / post.sum()
 
 
-def room_of_point(rooms: np.ndarray, geometry: GridGeometry, x_m: float, y_m: float) -> int:
+def room_of_place(rooms: np.ndarray, geometry: GridGeometry, x_m: float, y_m: float) -> int | None:
     """Room id at a map position: the cell's label, else the nearest labelled cell within
-    ASSIGN_RADIUS_M. Raises MappingError when the point is outside the grid or far from rooms."""
+    ASSIGN_RADIUS_M, else None (a place whose surroundings are not mapped yet, such as a
+    start the camera has not seen around, joins a room in a later layout). Raises
+    MappingError when the point is outside the grid."""
     rooms = _rooms(rooms, geometry)
     row, col = (int(v) for v in geometry.world_to_cell(x_m, y_m))
     if not bool(geometry.contains(row, col)):
@@ -111,9 +113,7 @@ def room_of_point(rooms: np.ndarray, geometry: GridGeometry, x_m: float, y_m: fl
         k = int(np.argmin(d2))
         if math.sqrt(float(d2[k])) * geometry.resolution_m <= ASSIGN_RADIUS_M:
             return int(win[rr[k], cc[k]])
-    raise MappingError(
-        f"point ({x_m:.2f}, {y_m:.2f}) m is farther than {ASSIGN_RADIUS_M} m from every room"
-    )
+    return None
 
 
 def fuse_rooms(
@@ -124,12 +124,14 @@ def fuse_rooms(
 ) -> dict[int, RoomBelief]:
     """Per room id (from a segment_rooms label image) the fused belief of its places.
 
-    rooms: (H, W) int, 0 = no room. Rooms without observations are absent from the result.
+    rooms: (H, W) int, 0 = no room. Rooms without observations are absent from the result,
+    and so are the places in no room yet (`room_of_place`).
     """
     grouped: dict[int, list[PlaceObservation]] = {}
     for obs in observations:
-        rid = room_of_point(rooms, geometry, obs.pose.x_m, obs.pose.y_m)
-        grouped.setdefault(rid, []).append(obs)
+        rid = room_of_place(rooms, geometry, obs.pose.x_m, obs.pose.y_m)
+        if rid is not None:
+            grouped.setdefault(rid, []).append(obs)
     return {
         rid: RoomBelief(
             room_id=rid,

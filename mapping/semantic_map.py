@@ -36,7 +36,7 @@ from mapping.semantic import (
     paint_categories,
     room_category,
     room_label,
-    room_of_point,
+    room_of_place,
 )
 
 
@@ -162,8 +162,8 @@ def split_disagreeing_rooms(
     geometry = layout.geometry
     by_room: dict[int, list[PlaceObservation]] = {}
     for obs in observations:
-        rid = room_of_point(layout.rooms, geometry, obs.pose.x_m, obs.pose.y_m)
-        if has_room_vote(obs.probabilities):
+        rid = room_of_place(layout.rooms, geometry, obs.pose.x_m, obs.pose.y_m)
+        if rid is not None and has_room_vote(obs.probabilities):
             by_room.setdefault(rid, []).append(obs)
     rooms = layout.rooms
     boxes = ndimage.find_objects(layout.rooms)

@@ -114,6 +114,30 @@ def test_stitch_classify_annotate_record_a_place() -> None:
     assert record.bb.get(keys.PLACE_COUNT) == 1
 
 
+def test_a_place_in_no_room_yet_is_kept_and_joins_its_room_later() -> None:
+    bb = _board()
+    mapped = bb.get(keys.MAP_OCCUPANCY)
+    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid.fixed(mapped.geometry))  # nothing seen yet
+    segment, stitch = SegmentRooms(), StitchPanorama()
+    classify, annotate = ClassifyPlace(), AnnotateMap()
+    segment.setup()
+    classify.setup(classifier=FakeClassifier("office"))
+    for leaf in (segment, stitch, classify, annotate):
+        leaf.tick_once()
+        assert leaf.status == Status.SUCCESS, leaf.feedback_message
+    semantic = annotate.bb.get(keys.MAP_SEMANTIC)
+    assert len(semantic.observations) == 1 and semantic.beliefs == {}
+    assert annotate.feedback_message == "1 places in 0 of 0 rooms, 1 in no room yet"
+    # The next place, once the room is mapped: both are fused into it.
+    bb.set(keys.MAP_OCCUPANCY, mapped)
+    bb.set(keys.PLACE_POSE, Pose2D(1.2, 1.0, 0.0))
+    for leaf in (segment, stitch, classify, annotate):
+        leaf.tick_once()
+    semantic = annotate.bb.get(keys.MAP_SEMANTIC)
+    assert [len(b.observations) for b in semantic.beliefs.values()] == [2]
+    assert annotate.feedback_message == "2 places in 1 of 1 rooms"
+
+
 def test_a_classifier_error_fails_the_leaf_with_its_message() -> None:
     _board()
     StitchPanorama().tick_once()

@@ -13,7 +13,7 @@ from mapping.semantic import (
     category_image,
     fuse_log_probabilities,
     fuse_rooms,
-    room_of_point,
+    room_of_place,
 )
 from perception.categories import CATEGORIES
 
@@ -70,11 +70,21 @@ def test_bad_observations() -> None:
     with pytest.raises(MappingError, match="not a distribution"):
         PlaceObservation(Pose2D(0, 0, 0), np.ones(8))
     with pytest.raises(MappingError, match="outside"):
-        room_of_point(_rooms(), GEO, 10.0, 1.0)
+        room_of_place(_rooms(), GEO, 10.0, 1.0)
+
+
+def test_a_place_far_from_every_room_waits_for_a_later_layout() -> None:
+    # The start before the camera has seen the floor around it: no room within 1 m yet.
     far = np.zeros(GEO.shape, np.int32)
     far[:, :2] = 1
-    with pytest.raises(MappingError, match="farther"):
-        room_of_point(far, GEO, 3.5, 1.0)
+    start = PlaceObservation(Pose2D(3.5, 1.0, 0.0), _onehot(0))
+    other = PlaceObservation(Pose2D(0.1, 1.0, 0.0), _onehot(7))
+    assert room_of_place(far, GEO, 3.5, 1.0) is None
+    beliefs = fuse_rooms(far, GEO, [start, other])
+    assert list(beliefs) == [1] and beliefs[1].observations == (other,)
+    # Once the map around it is segmented, the same place joins its room.
+    beliefs = fuse_rooms(_rooms(), GEO, [start, other])
+    assert beliefs[2].observations == (start,) and beliefs[2].label == "corridor"
 
 
 def test_doorway_zones_surround_the_boundary_between_two_rooms() -> None:
