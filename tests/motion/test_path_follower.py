@@ -17,6 +17,18 @@ from motion.path_follower import FollowerParams, follow_path
 from motion.safety import SafetyParams
 
 DT_S = 0.1
+TICK_S = 0.2
+"""The mission's tick (5 Hz), for drives with the safety check."""
+
+
+def _advance(pose: Pose2D, v: float, w: float, dt_s: float) -> Pose2D:
+    """A unicycle moved by (v [m/s], w [rad/s]) for dt_s [s] (midpoint heading)."""
+    yaw = pose.yaw_rad + w * dt_s / 2
+    return Pose2D(
+        pose.x_m + v * dt_s * math.cos(yaw),
+        pose.y_m + v * dt_s * math.sin(yaw),
+        pose.yaw_rad + w * dt_s,
+    )
 
 
 def _drive(pose: Pose2D, path: np.ndarray, params: FollowerParams, steps: int = 2000):
@@ -29,12 +41,7 @@ def _drive(pose: Pose2D, path: np.ndarray, params: FollowerParams, steps: int = 
             return pose, commands, True
         v, w = out.command.linear_mps, out.command.angular_radps
         commands.append((v, w))
-        yaw = pose.yaw_rad + w * DT_S / 2
-        pose = Pose2D(
-            pose.x_m + v * DT_S * math.cos(yaw),
-            pose.y_m + v * DT_S * math.sin(yaw),
-            pose.yaw_rad + w * DT_S,
-        )
+        pose = _advance(pose, v, w, DT_S)
     return pose, commands, False
 
 
@@ -85,19 +92,15 @@ def test_bad_parameters_are_named() -> None:
 
 def _follow_safely(path: np.ndarray, pose: Pose2D, obstacles: np.ndarray):
     """Drive the follower along `path` with the safety check against `obstacles` (K, 2) [m],
-    integrating its commands at 5 Hz; returns (arrived, blocked, the closest any pose came
-    to an obstacle [m])."""
+    integrating its commands at the mission's tick; returns (arrived, blocked, the closest
+    any pose came to an obstacle [m])."""
     progress, closest = 0.0, math.inf
     for _ in range(300):
         out = follow_path(pose, path, progress, FollowerParams(), obstacles, SafetyParams())
         if out.arrived or out.blocked:
             return out.arrived, out.blocked, closest
         progress = out.progress_m
-        v, w = out.command.linear_mps, out.command.angular_radps
-        yaw = pose.yaw_rad + 0.1 * w
-        pose = Pose2D(
-            pose.x_m + 0.2 * v * math.cos(yaw), pose.y_m + 0.2 * v * math.sin(yaw), yaw + 0.1 * w
-        )
+        pose = _advance(pose, out.command.linear_mps, out.command.angular_radps, TICK_S)
         closest = min(closest, float(np.hypot(*(obstacles - (pose.x_m, pose.y_m)).T).min()))
     return False, False, closest
 
