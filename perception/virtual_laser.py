@@ -156,6 +156,36 @@ class VirtualLaser:
         )
         bearing = np.arctan2(self._dir[1], self._dir[0])  # float32
         self._floor_ray = np.where(floor_in_range, _rays_of(bearing, p), -1)
+        self._band_seen_from_m = self._band_bottom_reach()
+
+    def _band_bottom_reach(self) -> np.ndarray:
+        """(N,) float64 per ray [m]: the nearest horizontal range at which a pixel of that
+        ray sees a point at the band's bottom (min_height_m) within the depth range;
+        range_max_m for a ray none of whose pixels does (it vouches for nothing). Nearer than
+        this, the camera looks over what lies low in the band (a chair's star base 3–6 cm
+        high): a level Xtion 0.5 m up sees 3 cm above the floor from 1.13 m on (1.29 m at the
+        image's edge), not closer."""
+        p = self.params
+        dirs = self._dir.astype(np.float64)
+        origin = self._origin.astype(np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            depth = (p.min_height_m - origin[2]) / dirs[2]  # optical depth at min_height
+        seen = (depth >= p.range_min_m) & (depth <= p.range_max_m)
+        x = origin[0] + dirs[0] * depth
+        y = origin[1] + dirs[1] * depth
+        ray = np.where(seen, _rays_of(np.arctan2(y, x), p), -1)
+        reach = np.full(p.ray_count, p.range_max_m)
+        np.minimum.at(reach, ray[ray >= 0], np.hypot(x, y)[ray >= 0])
+        return reach
+
+    @property
+    def band_seen_from_m(self) -> np.ndarray:
+        """(N,) float64 per ray of `scan` [m], read-only: nearer than this the ray cannot
+        see the bottom of the band, so it cannot vouch that the space there is free
+        (`_band_bottom_reach`; OccupancyGrid.update's vouch_from_m)."""
+        view = self._band_seen_from_m.view()
+        view.flags.writeable = False
+        return view
 
     def points_base(self, depth_m: np.ndarray) -> np.ndarray:
         """(H·W, 3) float32 base-frame points [m] of every pixel (NaN/0 depth give junk rows)."""

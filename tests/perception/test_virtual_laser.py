@@ -214,6 +214,32 @@ def test_floor_seen_and_near_blocked_tell_far_from_too_close() -> None:
     assert not (laser.floor_seen(seat) & blocked).any()
 
 
+def test_band_seen_from_is_where_the_lowest_pixels_reach_the_band_bottom() -> None:
+    intr = CameraIntrinsics.from_fov(160, 120, 58.0)
+    params = {"min_height_m": 0.03, "max_height_m": 0.55}
+    level = VirtualLaser(
+        intr,
+        CameraMount(z_m=0.5),
+        VirtualLaserParams.for_camera(intr, CameraMount(z_m=0.5), **params),
+    )
+    reach = level.band_seen_from_m
+    assert reach.shape == (level.params.ray_count,) and not reach.flags.writeable
+    # The bottom pixel row looks (H − 1 − cy)/fy down: it meets 3 cm above the floor after
+    # 0.47 m of drop, 1.14 m ahead in the middle of the image, farther towards its edges.
+    middle = 0.47 * intr.fy / (intr.height - 1 - intr.cy)
+    assert reach[reach.size // 2] == pytest.approx(middle, rel=1e-4)
+    assert reach.min() == pytest.approx(middle, rel=1e-4)
+    assert reach[0] > 1.1 * middle and reach[-1] > 1.1 * middle
+    # Tilted down, the camera sees the floor band nearer; tilted up past half its vertical
+    # field of view, no pixel looks down to it, and the rays vouch for nothing.
+    down = CameraMount(z_m=0.5, pitch_rad=math.radians(15.0))
+    tilted = VirtualLaser(intr, down, VirtualLaserParams.for_camera(intr, down, **params))
+    assert tilted.band_seen_from_m.max() < middle
+    up = CameraMount(z_m=0.5, pitch_rad=-math.radians(30.0))
+    sky = VirtualLaser(intr, up, VirtualLaserParams.for_camera(intr, up, **params))
+    assert (sky.band_seen_from_m == sky.params.range_max_m).all()
+
+
 def _array_reference(
     laser: VirtualLaser, depth: np.ndarray, near_m: float, tolerance_m: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
