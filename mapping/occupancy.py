@@ -85,6 +85,14 @@ class OccupancyGrid:
     bumper felt: their cells are occupied at the log-odds maximum and stay so, whatever the
     scans say, since what a bumper meets (a chair's star base, a low step) is what the laser
     does not see.
+
+    The *vouched* layer (`vouched_log_odds`, made by the first `update` given `vouch_from_m`,
+    or passed in here) takes the same scans, but each beam clears it only from where that
+    beam sees low enough to vouch for the floor (VirtualLaser.band_seen_from_m): a depth
+    camera 0.5 m up looks over a chair's star base nearer than about 1.1 m, and a seat nearer
+    than its minimum range reads nothing while the rows above see the far wall. The main
+    layer counts such cells free (they were looked over, so frontiers and coverage need
+    them); a planner should not trust them as much (`unvouched_mask`, `vouched_occupied_mask`).
     """
 
     def __init__(
@@ -95,6 +103,7 @@ class OccupancyGrid:
         params: OccupancyParams | None = None,
         grows: bool = False,
         contacts: np.ndarray | None = None,
+        vouched_log_odds: np.ndarray | None = None,
     ) -> None:
         self._params = params or OccupancyParams()
         self._grows = grows
@@ -104,19 +113,26 @@ class OccupancyGrid:
         if log_odds is None:
             self._log_odds = np.zeros(geometry.shape, dtype=np.float32)
         else:
-            if log_odds.shape != geometry.shape:
-                raise GridError(
-                    f"log-odds shape {log_odds.shape} does not match the grid {geometry.shape}"
-                )
-            if not np.all(np.isfinite(log_odds)):
-                raise GridError("log-odds layer contains NaN or inf")
-            self._log_odds = np.clip(
-                log_odds.astype(np.float32, order="C"),
-                self._params.log_odds_min,
-                self._params.log_odds_max,
-            )
+            self._log_odds = self._checked_layer(log_odds, "log-odds")
+        self._vouched: np.ndarray | None = None
+        if vouched_log_odds is not None:
+            self._vouched = self._checked_layer(vouched_log_odds, "vouched log-odds")
         if contacts is not None:
             self._add_contacts(contacts)
+
+    def _checked_layer(self, layer: np.ndarray, name: str) -> np.ndarray:
+        """A C-contiguous float32 copy of `layer`, clamped; GridError for a wrong shape or NaN."""
+        if layer.shape != self._geometry.shape:
+            raise GridError(
+                f"{name} shape {layer.shape} does not match the grid {self._geometry.shape}"
+            )
+        if not np.all(np.isfinite(layer)):
+            raise GridError(f"{name} layer contains NaN or inf")
+        return np.clip(
+            layer.astype(np.float32, order="C"),
+            self._params.log_odds_min,
+            self._params.log_odds_max,
+        )
 
     @staticmethod
     def growing(resolution_m: float = 0.05, params: OccupancyParams | None = None) -> OccupancyGrid:
@@ -165,6 +181,16 @@ class OccupancyGrid:
         view.flags.writeable = False
         return view
 
+    @property
+    def vouched_log_odds(self) -> np.ndarray | None:
+        """(H, W) float32 log-odds of the vouched layer (class docstring), a read-only view;
+        None until an `update` was given `vouch_from_m`."""
+        if self._vouched is None:
+            return None
+        view = self._vouched.view()
+        view.flags.writeable = False
+        return view
+
     def copy(self) -> OccupancyGrid:
         """An independent copy."""
         return OccupancyGrid(
@@ -173,6 +199,7 @@ class OccupancyGrid:
             params=self._params,
             grows=self._grows,
             contacts=self._contacts,
+            vouched_log_odds=self._vouched,
         )
 
     def probability(self) -> np.ndarray:
@@ -190,6 +217,20 @@ class OccupancyGrid:
     def unknown_mask(self) -> np.ndarray:
         """(H, W) bool: neither free nor occupied (never observed, or undecided)."""
         return ~(self.occupied_mask() | self.free_mask())
+
+    def vouched_occupied_mask(self) -> np.ndarray:
+        """(H, W) bool: occupied in the vouched layer (all False without one): what was seen
+        as an obstacle and since cleared only by beams that looked over it."""
+        if self._vouched is None:
+            return np.zeros(self._geometry.shape, dtype=bool)
+        return self._vouched >= np.float32(self._params.occupied_log_odds)
+
+    def unvouched_mask(self) -> np.ndarray:
+        """(H, W) bool: free in the main layer, not free in the vouched one (all False
+        without one): free space no beam has vouched for down to the floor."""
+        if self._vouched is None:
+            return np.zeros(self._geometry.shape, dtype=bool)
+        return self.free_mask() & (self._vouched > np.float32(self._params.free_log_odds))
 
     def to_ros(self) -> np.ndarray:
         """(H, W) int8 ROS OccupancyGrid values: −1 where `unknown_mask()`, else round(100·p).
@@ -236,7 +277,9 @@ class OccupancyGrid:
     def _pin_contacts(self) -> None:
         if self._contacts.size:
             cells = self._geometry.world_to_cell(self._contacts[:, 0], self._contacts[:, 1])
-            self._log_odds[cells[:, 0], cells[:, 1]] = np.float32(self._params.log_odds_max)
+            for layer in (self._log_odds, self._vouched):
+                if layer is not None:
+                    layer[cells[:, 0], cells[:, 1]] = np.float32(self._params.log_odds_max)
 
     def update(
         self,
@@ -246,6 +289,7 @@ class OccupancyGrid:
         max_range_m: float | None = None,
         no_return_clear_m: float | np.ndarray | None = None,
         clear_from_m: float | np.ndarray | None = None,
+        vouch_from_m: float | np.ndarray | None = None,
     ) -> int:
         """Integrate one scan taken with the scan frame at `pose` (map frame); returns beams used.
 
@@ -261,6 +305,9 @@ class OccupancyGrid:
         `clear_from_m` [m], one value or one per beam: cells nearer the origin than this are
         not cleared by that beam (a depth camera blind closer than its minimum range cannot
         vouch for the space there, see VirtualLaser.near_blocked); hits are marked as usual.
+        `vouch_from_m` [m], one value or one per beam: the vouched layer (class docstring;
+        made here the first time) takes the scan as the main layer does, but each beam clears
+        it only from the larger of this and `clear_from_m` on.
         """
         ranges = np.asarray(scan.ranges, dtype=np.float64)
         if ranges.size == 0:
@@ -284,16 +331,12 @@ class OccupancyGrid:
                 raise GridError(f"no_return_clear_m {no_return_clear_m} must be ≥ 0")
             clear_m = np.minimum(clear_m, wanted)
 
-        clear_from = np.zeros(ranges.shape)
-        if clear_from_m is not None:
-            start = np.asarray(clear_from_m, dtype=np.float64)
-            if start.ndim > 1 or (start.ndim == 1 and start.shape != ranges.shape):
-                raise GridError(
-                    f"clear_from_m has {start.size} values for a scan of {ranges.size} beams"
-                )
-            if not (np.all(np.isfinite(start)) and np.all(start >= 0.0)):
-                raise GridError(f"clear_from_m {clear_from_m} must be ≥ 0")
-            clear_from = np.broadcast_to(start, ranges.shape)
+        clear_from = _per_beam(clear_from_m, ranges.size, "clear_from_m")
+        vouch_from = None
+        if vouch_from_m is not None:
+            vouch_from = np.maximum(
+                _per_beam(vouch_from_m, ranges.size, "vouch_from_m"), clear_from
+            )
 
         with np.errstate(invalid="ignore"):
             usable = ~np.isnan(ranges) & (ranges >= scan.range_min) & (ranges > 0.0)
@@ -301,6 +344,8 @@ class OccupancyGrid:
             usable &= hit | (clear_m > 0.0)
         if not np.any(usable):
             return 0
+        if vouch_from is not None and self._vouched is None:
+            self._vouched = np.zeros(self._geometry.shape, dtype=np.float32)
         length_m = np.where(hit, ranges, clear_m)[usable]
         hit = hit[usable]
         angles = scan.angles_rad()[usable] + pose.yaw_rad
@@ -313,26 +358,29 @@ class OccupancyGrid:
                 min(pose.y_m, float(end_y.min())),
                 max(pose.y_m, float(end_y.max())),
             )
-        self._cast(pose, end_x, end_y, hit, clear_from[usable] / length_m)
+        self._cast(self._log_odds, pose, end_x, end_y, hit, clear_from[usable] / length_m)
+        if vouch_from is not None and self._vouched is not None:
+            self._cast(self._vouched, pose, end_x, end_y, hit, vouch_from[usable] / length_m)
         self._pin_contacts()
         self._revision += 1
         return int(length_m.size)
 
     def _cast(
         self,
+        layer: np.ndarray,
         pose: Pose2D,
         end_x: np.ndarray,
         end_y: np.ndarray,
         hit: np.ndarray,
         clear_from_frac: np.ndarray,
     ) -> None:
-        """Clear along each ray from `clear_from_frac` (fraction of its length) to its end
-        and mark the hits."""
+        """Clear `layer` along each ray from `clear_from_frac` (fraction of its length) to its
+        end and mark the hits."""
         g = self._geometry
         res = g.resolution_m
         p = self._params
         _cast_kernel(
-            self._log_odds,
+            layer,
             (pose.x_m - g.origin_x_m) / res,
             (pose.y_m - g.origin_y_m) / res,
             (end_x - g.origin_x_m) / res,
@@ -379,13 +427,32 @@ class OccupancyGrid:
                 f"growing to {width}x{height} cells at {res} m: the scan reaches "
                 f"x [{x_lo:.1f}, {x_hi:.1f}] m, y [{y_lo:.1f}, {y_hi:.1f}] m"
             )
-        layer = np.zeros((height, width), dtype=np.float32)
-        if g.width > 0 and g.height > 0:
-            r_off = round(g.origin_y_m / res) - lo_r
-            c_off = round(g.origin_x_m / res) - lo_c
-            layer[r_off : r_off + g.height, c_off : c_off + g.width] = self._log_odds
-        self._log_odds = layer
+        r_off = round(g.origin_y_m / res) - lo_r
+        c_off = round(g.origin_x_m / res) - lo_c
+
+        def grown(old: np.ndarray) -> np.ndarray:
+            layer = np.zeros((height, width), dtype=np.float32)
+            if g.width > 0 and g.height > 0:
+                layer[r_off : r_off + g.height, c_off : c_off + g.width] = old
+            return layer
+
+        self._log_odds = grown(self._log_odds)
+        if self._vouched is not None:
+            self._vouched = grown(self._vouched)
         self._geometry = GridGeometry(res, lo_c * res, lo_r * res, width, height)
+
+
+def _per_beam(value: float | np.ndarray | None, beams: int, name: str) -> np.ndarray:
+    """(beams,) float64 ranges [m] from one value or one per beam (zeros for None);
+    GridError for another count, a negative or a non-finite value."""
+    if value is None:
+        return np.zeros(beams)
+    start = np.asarray(value, dtype=np.float64)
+    if start.ndim > 1 or (start.ndim == 1 and start.size != beams):
+        raise GridError(f"{name} has {start.size} values for a scan of {beams} beams")
+    if not (np.all(np.isfinite(start)) and np.all(start >= 0.0)):
+        raise GridError(f"{name} {value} must be ≥ 0")
+    return np.broadcast_to(start, (beams,))
 
 
 @numba.njit(cache=True)

@@ -67,6 +67,9 @@ def save_state(
     np.savez(
         tmp,
         log_odds=grid.log_odds,
+        vouched_log_odds=(
+            grid.vouched_log_odds if grid.vouched_log_odds is not None else np.zeros((0, 0))
+        ),
         contacts=grid.contacts,
         geometry=np.array([g.resolution_m, g.origin_x_m, g.origin_y_m, g.width, g.height]),
         obs_pose=np.array([[o.pose.x_m, o.pose.y_m, o.pose.yaw_rad] for o in obs]).reshape(-1, 3),
@@ -95,8 +98,15 @@ def load_state(out_dir: Path, occupancy: OccupancyParams) -> MissionState:
             geometry = GridGeometry(res, ox, oy, int(w), int(h))
             # checkpoints written before contacts were marked have none
             contacts = d["contacts"] if "contacts" in d.files else None
+            # nor a vouched layer (empty when the grid had none: a laser's)
+            vouched = d["vouched_log_odds"] if "vouched_log_odds" in d.files else None
             grid = OccupancyGrid(
-                geometry, d["log_odds"], params=occupancy, grows=True, contacts=contacts
+                geometry,
+                d["log_odds"],
+                params=occupancy,
+                grows=True,
+                contacts=contacts,
+                vouched_log_odds=vouched if vouched is not None and vouched.size else None,
             )
             observations = tuple(
                 PlaceObservation(Pose2D(*p), prob)

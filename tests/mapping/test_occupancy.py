@@ -275,6 +275,7 @@ def test_clearing_starts_where_asked_and_keeps_what_was_believed_nearer() -> Non
 
 def _array_cast(
     grid: OccupancyGrid,
+    layer: np.ndarray,
     pose: Pose2D,
     end_x: np.ndarray,
     end_y: np.ndarray,
@@ -282,7 +283,7 @@ def _array_cast(
     clear_from_frac: np.ndarray,
 ) -> None:
     """OccupancyGrid._cast as NumPy array code (what the compiled kernel replaced, kept as
-    its reference): every ray's samples at once, fancy-index writes."""
+    its reference): every ray's samples at once, fancy-index writes into `layer`."""
     g, p = grid.geometry, grid._params
     res = g.resolution_m
     c0, r0 = (pose.x_m - g.origin_x_m) / res, (pose.y_m - g.origin_y_m) / res
@@ -309,7 +310,7 @@ def _array_cast(
         end_r, end_c = np.clip(end_r, 0, g.height - 1), np.clip(end_c, 0, g.width - 1)
     free_flat = (rows * np.int32(g.width) + cols)[take]
     hit_flat = end_r * g.width + end_c
-    flat = grid._log_odds.reshape(-1)
+    flat = layer.reshape(-1)
     before_hit = flat[hit_flat]
     flat[free_flat] = np.maximum(flat[free_flat] + np.float32(p.log_odds_free), p.log_odds_min)
     flat[hit_flat] = np.minimum(before_hit + np.float32(p.log_odds_hit), p.log_odds_max)
@@ -320,7 +321,8 @@ def test_the_kernel_casts_the_cells_of_the_array_code(
     grows: bool, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # 60 scans from random poses (some near and past a fixed grid's border) with hits, no
-    # returns, per-beam clearing limits and starts: the same log-odds, bit for bit.
+    # returns, per-beam clearing limits and starts (of both layers): the same log-odds, bit
+    # for bit.
     rng = np.random.default_rng(11)
     geometry = GridGeometry(RES, -2.0, -1.5, 90, 70)
     params = OccupancyParams(log_odds_min=-1.0)  # reached after 3 passes: clamping matters
@@ -335,10 +337,12 @@ def test_the_kernel_casts_the_cells_of_the_array_code(
         kwargs = {
             "no_return_clear_m": rng.choice([0.0, 1.6, 3.5], 161),
             "clear_from_m": rng.choice([0.0, 0.0, 0.8], 161),
+            "vouch_from_m": rng.choice([0.0, 1.1, 1.3], 161),
         }
         assert fast.update(scan, pose, **kwargs) == slow.update(scan, pose, **kwargs)
         assert fast.geometry == slow.geometry
         np.testing.assert_array_equal(fast._log_odds, slow._log_odds)
+        np.testing.assert_array_equal(fast.vouched_log_odds, slow.vouched_log_odds)
     assert (fast._log_odds == params.log_odds_min).any() and (fast._log_odds > 0).any()
 
 
@@ -383,3 +387,81 @@ def test_contacts_refuse_bad_points() -> None:
     with pytest.raises(GridError, match=r"contact points \[\[5.0, 0.1\]\] lie outside the grid"):
         g.mark_contacts(np.array([[5.0, 0.1]]))
     assert g.contacts.shape == (0, 2) and g.revision == 0
+
+
+def _cell(grid: OccupancyGrid, x_m: float, y_m: float = 0.0) -> tuple[int, int]:
+    row, col = grid.geometry.world_to_cell(x_m, y_m)
+    return int(row), int(col)
+
+
+def _ahead(range_m: float) -> LaserScan:
+    """One beam straight ahead of the scan frame."""
+    return _scan([range_m], 0.0, 1e-3)
+
+
+def test_without_vouch_from_there_is_no_vouched_layer_and_nothing_is_unvouched() -> None:
+    grid = OccupancyGrid.growing(RES)
+    grid.update(_ahead(2.0), Pose2D(0.0, 0.0, 0.0))
+    assert grid.vouched_log_odds is None
+    assert not grid.unvouched_mask().any() and not grid.vouched_occupied_mask().any()
+    assert grid.free_mask()[_cell(grid, 1.0)]
+
+
+def test_the_vouched_layer_is_cleared_only_from_where_a_beam_vouches_for_the_floor() -> None:
+    grid = OccupancyGrid.growing(RES)
+    grid.update(_ahead(2.0), Pose2D(0.0, 0.0, 0.0), vouch_from_m=1.2)
+    vouched = grid.vouched_log_odds
+    assert vouched is not None and vouched.shape == grid.geometry.shape
+    assert not vouched.flags.writeable
+    near, far, wall = _cell(grid, 0.6), _cell(grid, 1.6), _cell(grid, 2.02)
+    # The main layer is cleared all along; the vouched one only from 1.2 m on.
+    assert grid.free_mask()[near] and grid.free_mask()[far]
+    assert vouched[near] == 0.0 and vouched[far] < 0.0
+    assert grid.unvouched_mask()[near] and not grid.unvouched_mask()[far]
+    # The hit is marked in both layers.
+    assert grid.occupied_mask()[wall] and grid.vouched_occupied_mask()[wall]
+
+
+def test_an_obstacle_looked_over_from_too_near_stays_an_obstacle_in_the_vouched_layer() -> None:
+    # A seat 1.5 m ahead is seen from afar; then, 0.6 m from it, the camera's beams pass
+    # over it to the far wall: they clear it in the main layer, not in the vouched one.
+    grid = OccupancyGrid.growing(RES, OccupancyParams(log_odds_hit=0.85, log_odds_free=-0.4))
+    grid.update(_ahead(1.5), Pose2D(0.0, 0.0, 0.0), vouch_from_m=1.2)
+    seat = _cell(grid, 1.52)
+    assert grid.occupied_mask()[seat] and grid.vouched_occupied_mask()[seat]
+    for _ in range(5):
+        grid.update(_ahead(3.0), Pose2D(0.9, 0.0, 0.0), vouch_from_m=1.2)
+    assert grid.free_mask()[seat]
+    assert grid.vouched_occupied_mask()[seat] and grid.unvouched_mask()[seat]
+    # Seen from afar again (2 m back) with nothing there, it is vouched free.
+    for _ in range(5):
+        grid.update(_ahead(3.0), Pose2D(-0.5, 0.0, 0.0), vouch_from_m=1.2)
+    assert not grid.vouched_occupied_mask()[seat] and not grid.unvouched_mask()[seat]
+
+
+def test_the_vouched_layer_grows_copies_and_keeps_contacts_with_the_grid() -> None:
+    grid = OccupancyGrid.growing(RES)
+    grid.update(_ahead(1.0), Pose2D(0.0, 0.0, 0.0), vouch_from_m=0.5)
+    grid.update(_ahead(3.0), Pose2D(5.0, 4.0, 0.0), vouch_from_m=0.5)  # grows
+    assert grid.vouched_log_odds is not None
+    assert grid.vouched_log_odds.shape == grid.geometry.shape
+    assert grid.vouched_occupied_mask()[_cell(grid, 1.02)]  # kept where it was
+    grid.mark_contacts(np.array([[6.0, 4.0]]))
+    assert grid.vouched_occupied_mask()[_cell(grid, 6.0, 4.0)]
+    copy = grid.copy()
+    grid.update(_ahead(3.0), Pose2D(0.0, 0.0, 0.0), vouch_from_m=0.0)
+    assert copy.vouched_log_odds is not None
+    assert not np.array_equal(copy.vouched_log_odds, grid.vouched_log_odds)
+
+
+def test_a_wrong_vouched_layer_or_vouch_range_names_the_value() -> None:
+    geometry = GridGeometry(RES, 0.0, 0.0, 10, 10)
+    with pytest.raises(GridError, match=r"vouched log-odds shape \(3, 3\)"):
+        OccupancyGrid(geometry, vouched_log_odds=np.zeros((3, 3), np.float32))
+    with pytest.raises(GridError, match="vouched log-odds layer contains NaN"):
+        OccupancyGrid(geometry, vouched_log_odds=np.full((10, 10), np.nan, np.float32))
+    grid = OccupancyGrid.growing(RES)
+    with pytest.raises(GridError, match="vouch_from_m has 2 values for a scan of 3 beams"):
+        grid.update(_scan([1.0, 1.0, 1.0]), Pose2D(0.0, 0.0, 0.0), vouch_from_m=[1.0, 1.0])
+    with pytest.raises(GridError, match=r"vouch_from_m -1.0 must be ≥ 0"):
+        grid.update(_scan([1.0]), Pose2D(0.0, 0.0, 0.0), vouch_from_m=-1.0)

@@ -1,4 +1,5 @@
-"""The bumper's contacts outlive a resume and go into the bag (the grid's `contacts`)."""
+"""The bumper's contacts outlive a resume and go into the bag (the grid's `contacts`); the
+grid's vouched layer outlives a resume too."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from mapping.occupancy import OccupancyGrid, OccupancyParams
 from mission.bags import BagTopics, read_bag
 from mission.recording import MissionRecorder
 from mission.resume import load_state, save_state
+from perception.sensors import LaserScan
 
 POINTS = [[1.0, 0.5], [1.05, 0.5]]
 
@@ -34,6 +36,27 @@ def test_a_resumed_grid_keeps_its_contacts(tmp_path: Path) -> None:
     # and the laser cannot clear them after the resume either
     cells = state.grid.geometry.world_to_cell(1.0, 0.5)
     assert state.grid.log_odds[cells[0], cells[1]] == state.grid.params.log_odds_max
+
+
+def test_a_resumed_grid_keeps_its_vouched_layer_and_one_without_stays_without(
+    tmp_path: Path,
+) -> None:
+    grid = _grid()
+    scan = LaserScan(0.0, 1e-3, 1e-3, 0.05, 3.5, np.array([2.0], np.float32))
+    grid.update(scan, Pose2D(0.0, 0.5, 0.0), vouch_from_m=1.2)
+    for source in (grid, _grid()):
+        board = {keys.MAP_OCCUPANCY: source, keys.MISSION_START: Pose2D(0.0, 0.0, 0.0)}
+        save_state(
+            tmp_path, board, pose=Pose2D(0.2, 0.0, 0.0), time_s=3.0, path_length_m=0.2,
+            collisions=0, trace=([0.0], [0.0], [0.0]),
+        )  # fmt: skip
+        resumed = load_state(tmp_path, OccupancyParams()).grid
+        if source.vouched_log_odds is None:
+            assert resumed.vouched_log_odds is None
+        else:
+            assert resumed.vouched_log_odds is not None
+            np.testing.assert_array_equal(resumed.vouched_log_odds, source.vouched_log_odds)
+            assert resumed.unvouched_mask().any()
 
 
 def test_new_contacts_are_recorded_once_as_a_contact_event(tmp_path: Path) -> None:
