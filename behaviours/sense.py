@@ -44,7 +44,8 @@ class IntegrateDepth(RobotBehaviour):
     Blackboard: reads ROBOT_POSE and MAP_OCCUPANCY (creating a growing grid when absent);
     writes SENSOR_FRAME, SENSOR_SCAN, SENSOR_CLEAR and SENSOR_CLEAR_FROM (per beam, how far
     a no-return beam cleared and from where any beam cleared) and
-    MAP_OCCUPANCY, so the grid can be rebuilt from scans, poses and clearing ranges alone. A
+    MAP_OCCUPANCY, so the grid can be rebuilt from scans, poses and clearing ranges alone
+    (its vouched layer, OccupancyGrid's docstring, from the camera's geometry too). A
     beam with no return clears up to range_max only where the camera sees the floor within
     `floor_near_m` in its direction and nothing too close hides the floor
     (VirtualLaser.floor_seen, .near_blocked): an Xtion also reads 0 closer than 0.8 m, and
@@ -103,6 +104,7 @@ class IntegrateDepth(RobotBehaviour):
             # REP 117: +inf is no return (clears to range_max); NaN and −inf are skipped.
             clear_m = np.full(scan.ranges.shape, float(scan.range_max))
             clear_from_m = np.zeros(scan.ranges.shape)
+            vouch_from_m = None  # a planar laser sees its own plane, all it is asked for
         else:
             frame = robot.camera.capture_depth()
             if frame.exact_below_m < self.band_m[1]:
@@ -111,7 +113,7 @@ class IntegrateDepth(RobotBehaviour):
                     f"under the top of the laser band {self.band_m[1]} m"
                 )
                 return Status.FAILURE
-            scan, clear_m, clear_from_m = self._virtual_scan(frame)
+            scan, clear_m, clear_from_m, vouch_from_m = self._virtual_scan(frame)
         if self.bb.exists(keys.MAP_OCCUPANCY):
             grid = self.bb.get(keys.MAP_OCCUPANCY)
         else:
@@ -121,6 +123,7 @@ class IntegrateDepth(RobotBehaviour):
             self.bb.get(keys.ROBOT_POSE),
             no_return_clear_m=clear_m,
             clear_from_m=clear_from_m,
+            vouch_from_m=vouch_from_m,
         )
         if frame is not None:
             self.bb.set(keys.SENSOR_FRAME, frame)
@@ -131,9 +134,12 @@ class IntegrateDepth(RobotBehaviour):
         self.feedback_message = f"{used} beams integrated"
         return Status.SUCCESS
 
-    def _virtual_scan(self, frame: DepthFrame) -> tuple[LaserScan, np.ndarray, np.ndarray]:
-        """The depth frame's virtual scan, how far each no-return beam may clear, and from
-        where each beam may clear (VirtualLaser.floor_seen, .near_blocked)."""
+    def _virtual_scan(
+        self, frame: DepthFrame
+    ) -> tuple[LaserScan, np.ndarray, np.ndarray, np.ndarray]:
+        """The depth frame's virtual scan, how far each no-return beam may clear, from where
+        each beam may clear (VirtualLaser.floor_seen, .near_blocked) and from where it may
+        clear the grid's vouched layer (VirtualLaser.band_seen_from_m)."""
         if (
             self._laser is None
             or self._laser.intrinsics != frame.intrinsics
@@ -156,4 +162,4 @@ class IntegrateDepth(RobotBehaviour):
         # beam passed over near the robot was not seen (a chair seat under the far wall's
         # return): keep what the grid believed there.
         clear_from_m = np.where(hidden, self._laser.params.range_min_m, 0.0)
-        return scan, clear_m, clear_from_m
+        return scan, clear_m, clear_from_m, self._laser.band_seen_from_m

@@ -2,7 +2,8 @@
 
 8-connected moves cost step_length · mean(cost of the two cells) (MCP_Geometric's rule); the
 octile distance is the heuristic (admissible because every cell costs ≥ 1 per metre). The grid
-path is then shortened by line-of-sight shortcuts through traversable cells. The wavefront,
+path is then shortened by line-of-sight shortcuts through traversable cells (not across the
+cost map's unvouched cells where the path did not go). The wavefront,
 which costs every frontier of a decision at once, runs Dijkstra on a bucket queue. The inner
 loops are compiled with numba; they are compiled on first call, not at import.
 """
@@ -71,7 +72,12 @@ def plan_path(
     if cells.shape[0] == 0:
         raise NoPathError(f"no path {where}: the goal is not reachable")
     if shortcut:
-        keep = _shortcut(np.isfinite(costmap.cost), cells)
+        ok = np.isfinite(costmap.cost)
+        if costmap.unvouched is not None:
+            # A shortcut is a straight line through what the path's cost steered round.
+            ok &= ~costmap.unvouched
+            ok[cells[:, 0], cells[:, 1]] = True
+        keep = _shortcut(ok, cells)
         pts_cells = cells[keep]
     else:
         pts_cells = cells

@@ -49,6 +49,10 @@ class CostmapParams:
     two cones of seen floor, shut in by the unknown margin. Until it has left its start (no
     point of its trail farther than its radius from the first), the cells within this
     distance of the start count as trail (`start_zone`). 0 switches it off.
+    unvouched_cost [dimensionless]: extra cost per metre on the free cells no beam has
+    vouched for down to the floor (OccupancyGrid.unvouched_mask: a depth camera looks over a
+    chair's star base near the robot), so that plans keep to floor seen from afar where they
+    can. 0 switches it off.
     """
 
     robot_radius_m: float = 0.18
@@ -59,10 +63,11 @@ class CostmapParams:
     unknown_margin_m: float = 0.0
     trail_clearance_m: float = 0.19
     start_unseen_radius_m: float = 0.8
+    unvouched_cost: float = 0.0
 
     def __post_init__(self) -> None:
         names = ("robot_radius_m", "inflation_margin_m", "wall_cost_scale", "unknown_margin_m")
-        for name in (*names, "trail_clearance_m", "start_unseen_radius_m"):
+        for name in (*names, "trail_clearance_m", "start_unseen_radius_m", "unvouched_cost"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"{name} {value} must be finite and ≥ 0")
@@ -88,12 +93,15 @@ class CostMap:
     clearance_m: (H, W) float64, distance [m] from each cell centre to the nearest occupied
     cell centre (+inf when the map has no obstacle). Moving between neighbouring cells a and b
     costs step_length_m · (cost[a] + cost[b]) / 2, the rule of skimage's MCP_Geometric.
+    unvouched: (H, W) bool, the open cells that cost params.unvouched_cost more, or None when
+    none do (a planner's shortcuts should not cut across them where its path did not go).
     """
 
     geometry: GridGeometry
     cost: np.ndarray
     clearance_m: np.ndarray
     params: CostmapParams
+    unvouched: np.ndarray | None = None
 
     @property
     def traversable(self) -> np.ndarray:
@@ -117,11 +125,14 @@ def build_costmap(
     geometry: GridGeometry,
     params: CostmapParams | None = None,
     trail: np.ndarray | None = None,
+    unvouched: np.ndarray | None = None,
 ) -> CostMap:
     """Inflate the obstacles of an occupancy grid.
 
     occupied, unknown: (H, W) bool masks on `geometry` (row 0 at the smallest y).
     trail: optional (H, W) bool, the cells the robot's centre has been in (`trail_mask`).
+    unvouched: optional (H, W) bool, free cells that cost params.unvouched_cost more per
+    metre where open (OccupancyGrid.unvouched_mask).
     Returns the CostMap; unknown cells are lethal when params.unknown_is_lethal. A trail cell
     is lethal only when an occupied cell lies within params.trail_clearance_m: the inflation
     margin, unknown space and its margin are waived where the robot has already been (a gap
@@ -156,9 +167,16 @@ def build_costmap(
         beyond = np.maximum(table_clearance - p.inflation_radius_m, 0.0)
         table = 1.0 + p.wall_cost_scale * np.exp(-beyond / p.wall_cost_decay_m)
         cost[open_cells] = table[squares]
+    dearer = None
+    if unvouched is not None:
+        dearer = _mask(unvouched, "unvouched", geometry) & open_cells & ~squeezed
+        if p.unvouched_cost > 0.0 and dearer.any():
+            cost[dearer] += p.unvouched_cost
+        else:
+            dearer = None
     cost[squeezed] = 1.0 + p.wall_cost_scale
     cost[lethal] = np.inf
-    return CostMap(geometry=geometry, cost=cost, clearance_m=clearance, params=p)
+    return CostMap(geometry=geometry, cost=cost, clearance_m=clearance, params=p, unvouched=dearer)
 
 
 def trail_mask(path_xy_m: np.ndarray, geometry: GridGeometry) -> np.ndarray:

@@ -60,13 +60,22 @@ def build_costmap_of(
 ) -> CostMap:
     """The inflated cost map of the grid's current belief, with the margins waived along
     `trail_xy_m` ((N, 2) [m], the positions the robot drove through) when given, and on the
-    unseen cells around the start while the robot has not left it (costmap.start_zone)."""
+    unseen cells around the start while the robot has not left it (costmap.start_zone).
+    What the grid's vouched layer holds occupied is an obstacle too (a seat seen from afar,
+    then looked over from too near), and its unvouched free cells cost more
+    (OccupancyGrid.unvouched_mask)."""
     trail = None
     if trail_xy_m is not None:
         trail = trail_mask(trail_xy_m, grid.geometry)
         trail |= start_zone(trail_xy_m, grid.geometry, params.costmap)
+    occupied = grid.occupied_mask() | grid.vouched_occupied_mask()
     return build_costmap(
-        grid.occupied_mask(), grid.unknown_mask(), grid.geometry, params.costmap, trail
+        occupied,
+        grid.unknown_mask() & ~occupied,
+        grid.geometry,
+        params.costmap,
+        trail,
+        grid.unvouched_mask(),
     )
 
 

@@ -65,7 +65,11 @@ make a new cell free (p = 0.44); a cell hit once needs eighteen."""
 
 MISSION_EXPLORATION = ExplorationParams(
     costmap=CostmapParams(
-        inflation_margin_m=0.10, wall_cost_scale=2.0, wall_cost_decay_m=0.3, unknown_margin_m=0.25
+        inflation_margin_m=0.10,
+        wall_cost_scale=2.0,
+        wall_cost_decay_m=0.3,
+        unknown_margin_m=0.25,
+        unvouched_cost=2.0,
     )
 )
 """0.10 m beyond the robot's radius absorbs a one-cell error in the map (a surface exactly on a

@@ -40,7 +40,7 @@ def test_pose_sets_start_and_path() -> None:
     assert leaf.bb.get(keys.ROBOT_PATH) == [(1.0, 2.0), (1.5, 2.0)]
 
 
-def test_depth_of_a_wall_marks_the_wall_and_clears_before_it() -> None:
+def test_depth_of_a_wall_marks_the_wall_and_clears_before_it_vouching_only_from_afar() -> None:
     robot = WallCamera()
     writer = py_trees.blackboard.Client(name="w")
     writer.register_key(key=keys.ROBOT_POSE, access=Access.WRITE)
@@ -56,6 +56,14 @@ def test_depth_of_a_wall_marks_the_wall_and_clears_before_it() -> None:
     assert grid.occupied_mask()[wall[0], wall[1]]
     assert grid.free_mask()[before[0], before[1]]
     assert "beams integrated" in leaf.feedback_message
+    # The camera, 0.5 m up, looks over anything lower than 9 cm 1 m ahead (its bottom row
+    # meets the band's 3 cm only 1.15 m ahead): free there, but not vouched for; 1.5 m ahead
+    # it is both.
+    assert grid.unvouched_mask()[before[0], before[1]]
+    farther = g.world_to_cell(1.5, 0.0)
+    assert grid.free_mask()[farther[0], farther[1]]
+    assert not grid.unvouched_mask()[farther[0], farther[1]]
+    assert grid.vouched_occupied_mask()[wall[0], wall[1]]
 
 
 def test_depth_frames_not_exact_up_to_the_band_top_fail_with_the_heights() -> None:
@@ -113,6 +121,7 @@ def test_a_laser_port_replaces_the_virtual_scan_and_a_mapper_the_grid() -> None:
     )
     assert grid.occupied_mask()[hit[0], hit[1]] and grid.free_mask()[before[0], before[1]]
     assert grid.free_mask()[left[0], left[1]]  # the no-return beam cleared to range_max
+    assert grid.vouched_log_odds is None  # a planar laser vouches for all its plane holds
     mapper = MapperRobot()
     leaf = IntegrateDepth(name="with mapper")
     leaf.setup(robot=replace(mapper.ports(), map=mapper))

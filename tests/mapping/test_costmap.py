@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -63,6 +64,25 @@ def test_bad_inputs_name_the_value() -> None:
             CostmapParams(robot_radius_m=radius)
     with pytest.raises(MappingError, match="nan"):
         CostmapParams(wall_cost_decay_m=math.nan)
+    with pytest.raises(MappingError, match="unvouched_cost -1.0 must be finite and ≥ 0"):
+        CostmapParams(unvouched_cost=-1.0)
+    with pytest.raises(MappingError, match=r"unvouched .*\(3, 3\)"):
+        build_costmap(occ, unk, GEO, unvouched=np.zeros((3, 3), bool))
+
+
+def test_unvouched_open_cells_cost_more_and_lethal_ones_stay_lethal() -> None:
+    occ, unk = _point_obstacle()
+    unvouched = np.zeros(GEO.shape, dtype=bool)
+    unvouched[15:26, :] = True  # a band across the obstacle
+    p = CostmapParams(wall_cost_scale=2.0, unvouched_cost=3.0)
+    plain = build_costmap(occ, unk, GEO, p)
+    cm = build_costmap(occ, unk, GEO, p, unvouched=unvouched)
+    open_band = unvouched & plain.traversable
+    assert open_band.any() and (unvouched & ~plain.traversable).any()
+    np.testing.assert_array_equal(cm.cost[open_band], plain.cost[open_band] + 3.0)
+    np.testing.assert_array_equal(cm.cost[~open_band], plain.cost[~open_band])
+    off = build_costmap(occ, unk, GEO, replace(p, unvouched_cost=0.0), unvouched=unvouched)
+    np.testing.assert_array_equal(off.cost, plain.cost)
 
 
 def test_the_trail_is_the_cells_its_polyline_passes() -> None:

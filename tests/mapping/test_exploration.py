@@ -82,6 +82,39 @@ def test_no_path_into_a_wall_names_the_goal() -> None:
         plan_to(build_costmap_of(grid, choice_map), Pose2D(1.0, 2.0, 0.0), (6.0, 2.0))
 
 
+def test_plans_keep_to_vouched_floor_and_round_what_only_the_vouched_layer_holds() -> None:
+    """An open 4 m × 5 m floor seen by a planar laser, then a camera's beams from near x = 1 m
+    that vouch for the floor only from 2.4 m on: a patch between is free but unvouched; a seat
+    at (2.5, 2.5), seen from afar, was then cleared by beams that passed over it."""
+    geo = GridGeometry(0.05, 0.0, 0.0, 80, 100)
+    log_odds = np.full(geo.shape, -2.0, np.float32)
+    log_odds[[0, -1], :] = 3.0
+    log_odds[:, [0, -1]] = 3.0
+    vouched = log_odds.copy()
+    vouched[30:70, 20:47] = 0.0  # x 1.0–2.35 m, y 1.5–3.5 m: looked over, never vouched for
+    vouched[49:51, 49:51] = 3.0  # the seat
+    params = replace(
+        ExplorationParams(), costmap=replace(ExplorationParams().costmap, unvouched_cost=2.0)
+    )
+    from mapping.exploration import build_costmap_of
+
+    costmap = build_costmap_of(OccupancyGrid(geo, log_odds, vouched_log_odds=vouched), params)
+    assert not costmap.traversable[costmap.cell_of(2.5, 2.5)]  # the main layer holds it free
+    robot, goal = Pose2D(0.5, 2.5, 0.0), (3.5, 2.5)
+    path = _dense(plan_to(costmap, robot, goal).points_m)
+    inside = (path[:, 0] > 1.1) & (path[:, 0] < 2.3)
+    assert inside.any() and np.all(np.abs(path[inside, 1] - 2.5) > 1.0)  # round the patch
+    laser_only = build_costmap_of(OccupancyGrid(geo, log_odds), params)
+    assert np.all(np.abs(_dense(plan_to(laser_only, robot, goal).points_m)[:, 1] - 2.5) < 0.05)
+
+
+def _dense(points_m: np.ndarray) -> np.ndarray:
+    """(K, 2) [m]: 50 points along each segment of the polyline (N, 2) [m]."""
+    t = np.linspace(0.0, 1.0, 50)[None, :, None]
+    segments = points_m[:-1, None, :] + t * (points_m[1:, None, :] - points_m[:-1, None, :])
+    return segments.reshape(-1, 2)
+
+
 def test_shut_in_by_the_margin_the_robot_leaves_along_its_trail(
     room_with_narrow_exit: OccupancyGrid,
 ) -> None:
