@@ -21,6 +21,7 @@ from perception.sensors import LaserScan
 BEAMS = 640
 RANGE_MAX_M = 3.5
 RES_M = 0.05
+VOUCH_FROM_M = 1.14
 LOGS = Path(__file__).resolve().parents[2] / "shared" / "data" / "laser_logs"
 
 
@@ -103,6 +104,15 @@ def main(argv: list[str] | None = None) -> None:
         ours.update(scan, pose)
     ours_s = (time.perf_counter() - t0) / len(scans)
 
+    # The mission's camera scans also update the vouched layer, cleared only from where the
+    # beam sees the floor (VirtualLaser.band_seen_from_m: 1.14 m for the level Xtion).
+    vouched = OccupancyGrid.fixed(geometry)
+    vouched.update(*scans[0], vouch_from_m=VOUCH_FROM_M)
+    t0 = time.perf_counter()
+    for scan, pose in scans:
+        vouched.update(scan, pose, vouch_from_m=VOUCH_FROM_M)
+    vouched_s = (time.perf_counter() - t0) / len(scans)
+
     params = OccupancyParams()
     peer = np.zeros(geometry.shape, np.float32)
     t0 = time.perf_counter()
@@ -132,6 +142,11 @@ def main(argv: list[str] | None = None) -> None:
         f"| occupancy update, {BEAMS} beams, {RANGE_MAX_M} m, {RES_M} m cells | "
         f"{1.0 / ours_s:,.0f} scans/s ({ours_s * 1e3:.2f} ms) | "
         f"{1.0 / peer_s:,.0f} scans/s ({peer_s * 1e3:.1f} ms) | {peer_s / ours_s:.0f}× faster |"
+    )
+    print(
+        f"| the same with the vouched layer (vouch_from_m {VOUCH_FROM_M} m) | "
+        f"{1.0 / vouched_s:,.0f} scans/s ({vouched_s * 1e3:.2f} ms) | | "
+        f"{vouched_s / ours_s:.2f}× the plain update's time |"
     )
     print(f"| cells classified alike by both (after {args.peer_scans} scans) | {agree:.2%} | | |")
     for name in ("intel", "freiburg-079"):
