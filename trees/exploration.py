@@ -74,7 +74,9 @@ MISSION_EXPLORATION = ExplorationParams(
 )
 """0.10 m beyond the robot's radius absorbs a one-cell error in the map (a surface exactly on a
 cell boundary lands in the cell in front of it) plus pure pursuit's corner cutting; the wall
-cost keeps paths in the middle of corridors and doors."""
+cost keeps paths in the middle of corridors and doors. Floor that no beam vouched for down to
+the band's bottom (a chair's star base within about 1.1 m of the camera) costs 2 more a
+metre, so paths keep to floor seen from afar where there is some."""
 
 
 LASER_BAND_M = (0.03, 0.55)
