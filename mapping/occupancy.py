@@ -170,26 +170,18 @@ class OccupancyGrid:
     @property
     def log_odds(self) -> np.ndarray:
         """(H, W) float32 log-odds, a read-only view (row 0 at the smallest y)."""
-        view = self._log_odds.view()
-        view.flags.writeable = False
-        return view
+        return _read_only(self._log_odds)
 
     @property
     def contacts(self) -> np.ndarray:
         """(K, 2) float64 [m, map frame]: the points marked by `mark_contacts`, read-only."""
-        view = self._contacts.view()
-        view.flags.writeable = False
-        return view
+        return _read_only(self._contacts)
 
     @property
     def vouched_log_odds(self) -> np.ndarray | None:
         """(H, W) float32 log-odds of the vouched layer (class docstring), a read-only view;
         None until an `update` was given `vouch_from_m`."""
-        if self._vouched is None:
-            return None
-        view = self._vouched.view()
-        view.flags.writeable = False
-        return view
+        return None if self._vouched is None else _read_only(self._vouched)
 
     def copy(self) -> OccupancyGrid:
         """An independent copy."""
@@ -307,7 +299,8 @@ class OccupancyGrid:
         vouch for the space there, see VirtualLaser.near_blocked); hits are marked as usual.
         `vouch_from_m` [m], one value or one per beam: the vouched layer (class docstring;
         made here the first time) takes the scan as the main layer does, but each beam clears
-        it only from the larger of this and `clear_from_m` on.
+        it only from the larger of this and `clear_from_m` on. A grid that has the layer
+        gives it every scan: one without `vouch_from_m` vouches from `clear_from_m`.
         """
         ranges = np.asarray(scan.ranges, dtype=np.float64)
         if ranges.size == 0:
@@ -332,7 +325,8 @@ class OccupancyGrid:
             clear_m = np.minimum(clear_m, wanted)
 
         clear_from = _per_beam(clear_from_m, ranges.size, "clear_from_m")
-        vouch_from = None
+        # Without vouch_from_m the scan vouches for all it clears (a planar laser's does).
+        vouch_from = clear_from
         if vouch_from_m is not None:
             vouch_from = np.maximum(
                 _per_beam(vouch_from_m, ranges.size, "vouch_from_m"), clear_from
@@ -344,8 +338,6 @@ class OccupancyGrid:
             usable &= hit | (clear_m > 0.0)
         if not np.any(usable):
             return 0
-        if vouch_from is not None and self._vouched is None:
-            self._vouched = np.zeros(self._geometry.shape, dtype=np.float32)
         length_m = np.where(hit, ranges, clear_m)[usable]
         hit = hit[usable]
         angles = scan.angles_rad()[usable] + pose.yaw_rad
@@ -359,7 +351,9 @@ class OccupancyGrid:
                 max(pose.y_m, float(end_y.max())),
             )
         self._cast(self._log_odds, pose, end_x, end_y, hit, clear_from[usable] / length_m)
-        if vouch_from is not None and self._vouched is not None:
+        if vouch_from_m is not None and self._vouched is None:
+            self._vouched = np.zeros(self._geometry.shape, dtype=np.float32)
+        if self._vouched is not None:
             self._cast(self._vouched, pose, end_x, end_y, hit, vouch_from[usable] / length_m)
         self._pin_contacts()
         self._revision += 1
@@ -440,6 +434,13 @@ class OccupancyGrid:
         if self._vouched is not None:
             self._vouched = grown(self._vouched)
         self._geometry = GridGeometry(res, lo_c * res, lo_r * res, width, height)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """A view of `array` that cannot be written through."""
+    view = array.view()
+    view.flags.writeable = False
+    return view
 
 
 def _per_beam(value: float | np.ndarray | None, beams: int, name: str) -> np.ndarray:

@@ -63,13 +63,12 @@ def save_state(
     blacklist: Blacklist = blackboard.get(keys.EXPLORE_BLACKLIST) or Blacklist()
     start: Pose2D = blackboard[keys.MISSION_START]
     g = grid.geometry
+    vouched = grid.vouched_log_odds  # None for a laser's grid: saved as an empty array
     tmp = out_dir / (STATE_FILE + ".tmp.npz")
     np.savez(
         tmp,
         log_odds=grid.log_odds,
-        vouched_log_odds=(
-            grid.vouched_log_odds if grid.vouched_log_odds is not None else np.zeros((0, 0))
-        ),
+        vouched_log_odds=vouched if vouched is not None else np.zeros((0, 0)),
         contacts=grid.contacts,
         geometry=np.array([g.resolution_m, g.origin_x_m, g.origin_y_m, g.width, g.height]),
         obs_pose=np.array([[o.pose.x_m, o.pose.y_m, o.pose.yaw_rad] for o in obs]).reshape(-1, 3),

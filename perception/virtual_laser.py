@@ -163,8 +163,8 @@ class VirtualLaser:
         ray sees a point at the band's bottom (min_height_m) within the depth range;
         range_max_m for a ray none of whose pixels does (it vouches for nothing). Nearer than
         this, the camera looks over what lies low in the band (a chair's star base 3–6 cm
-        high): a level Xtion 0.5 m up sees 3 cm above the floor from 1.13 m on (1.29 m at the
-        image's edge), not closer."""
+        high): a level Xtion 0.5 m up, at the mission's 160 × 120 sensing size, sees 3 cm
+        above the floor from 1.14 m on (1.30 m at the image's edge), not closer."""
         p = self.params
         dirs = self._dir.astype(np.float64)
         origin = self._origin.astype(np.float64)

@@ -439,6 +439,20 @@ def test_an_obstacle_looked_over_from_too_near_stays_an_obstacle_in_the_vouched_
     assert not grid.vouched_occupied_mask()[seat] and not grid.unvouched_mask()[seat]
 
 
+def test_a_grid_with_a_vouched_layer_gives_it_scans_without_vouch_from_too() -> None:
+    # Such a scan (a planar laser's) vouches for all it clears, and its hits are marked.
+    grid = OccupancyGrid.growing(RES)
+    grid.update(_ahead(2.0), Pose2D(0.0, 0.0, 0.0), vouch_from_m=1.2)
+    near, seat = _cell(grid, 0.6), _cell(grid, 1.52)
+    assert grid.unvouched_mask()[near] and grid.vouched_log_odds is not None
+    seat_before = float(grid.vouched_log_odds[seat])  # cleared by the first scan
+    grid.update(_ahead(1.5), Pose2D(0.0, 0.0, 0.0), clear_from_m=0.3)
+    vouched = grid.vouched_log_odds
+    assert vouched is not None
+    assert vouched[near] < 0.0 and vouched[_cell(grid, 0.2)] == 0.0
+    assert vouched[seat] == pytest.approx(seat_before + grid.params.log_odds_hit)
+
+
 def test_the_vouched_layer_grows_copies_and_keeps_contacts_with_the_grid() -> None:
     grid = OccupancyGrid.growing(RES)
     grid.update(_ahead(1.0), Pose2D(0.0, 0.0, 0.0), vouch_from_m=0.5)
