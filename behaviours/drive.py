@@ -12,7 +12,7 @@ from behaviours import keys
 from behaviours.board import squeezing
 from behaviours.robot_behaviour import RobotBehaviour
 from motion.path_follower import FollowerParams, follow_path
-from motion.safety import SafetyParams, obstacles_near
+from motion.safety import SafetyParams, obstacles_near, suspect_floor_near
 from motion.stuck import StuckDetector, StuckParams
 
 
@@ -22,9 +22,11 @@ class DrivePath(RobotBehaviour):
     Blackboard: reads EXPLORE_PATH, MAP_OCCUPANCY (when present) and EXPLORE_SQUEEZE; writes
     EXPLORE_FAILURE ("bumped", "stuck", "blocked" or ""). Every command is checked against
     the mapped obstacles near the robot (motion.safety); when no carrot gives a clear arc the
-    drive fails as "blocked" before touching anything. A path planned along the robot's own
-    trail with the margins waived (EXPLORE_SQUEEZE) is checked against `contact_m` instead of
-    `clearance_m`: the robot came in through that gap. RUNNING while driving; SUCCESS within
+    drive fails as "blocked" before touching anything. Floor that may hide an obstacle
+    (motion.safety.suspect_floor_near: unvouched floor at a mapped obstacle's edge) is kept
+    clear of where a carrot allows it, and never blocks. A path planned along the robot's
+    own trail with the margins waived (EXPLORE_SQUEEZE) is checked against `contact_m`
+    instead of `clearance_m`: the robot came in through that gap. RUNNING while driving; SUCCESS within
     the goal tolerance; FAILURE on a bump, when blocked, or when no progress is made for the
     stuck window (backend clock). Stops the base when it ends or is pre-empted.
     """
@@ -68,11 +70,15 @@ class DrivePath(RobotBehaviour):
             self.feedback_message = "bumped into something"
             return Status.FAILURE
         pose = robot.pose.pose_map()
-        obstacles = None
+        obstacles = suspect = None
         if self.bb.exists(keys.MAP_OCCUPANCY):
+            grid = self.bb.get(keys.MAP_OCCUPANCY)
             reach_m = self.params.lookahead_m + self.safety.clearance_m
-            obstacles = obstacles_near(self.bb.get(keys.MAP_OCCUPANCY), pose.x_m, pose.y_m, reach_m)
-        out = follow_path(pose, self._path, self._progress_m, self.params, obstacles, self._check)
+            obstacles = obstacles_near(grid, pose.x_m, pose.y_m, reach_m)
+            suspect = suspect_floor_near(grid, pose.x_m, pose.y_m, reach_m, self.safety.skirt_m)
+        out = follow_path(
+            pose, self._path, self._progress_m, self.params, obstacles, self._check, suspect
+        )
         self._progress_m = out.progress_m
         if out.arrived:
             robot.base.stop()

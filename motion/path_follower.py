@@ -83,6 +83,7 @@ def follow_path(
     params: FollowerParams,
     obstacles_xy: np.ndarray | None = None,
     safety: SafetyParams | None = None,
+    suspect_xy: np.ndarray | None = None,
 ) -> FollowerOutput:
     """One pure-pursuit step.
 
@@ -94,6 +95,9 @@ def follow_path(
     (motion.safety) is retried with the carrot at half and a quarter of the lookahead —
     a nearer carrot cuts less of a corner; when none is clear the robot turns to face the
     nearest carrot, and the step is `blocked` once it faces it.
+    suspect_xy: (S, 2) centres [m] of cells that may hide an obstacle (motion.safety's
+    `suspect_floor_near`): the carrots are first tried against them too, so the robot keeps
+    clear of them where the path lets it; they never block it.
     """
     path = _check_path(path_xy)
     here = np.array([pose.x_m, pose.y_m])
@@ -108,13 +112,17 @@ def follow_path(
     lo = min(max(progress_m, 0.0), total)
     progress, offset = _project(path, cumulative, here, lo, lo + 2.0 * params.lookahead_m)
     remaining = offset + total - progress
-    for lookahead in (params.lookahead_m, params.lookahead_m / 2.0, params.lookahead_m / 4.0):
-        carrot_arc = min(progress + lookahead, total)
-        carrot = np.array([np.interp(carrot_arc, cumulative, path[:, k]) for k in (0, 1)])
-        command = _pursue(pose, carrot, remaining, params)
-        reach = float(np.linalg.norm(carrot - here))
-        if obstacles_xy is None or arc_is_clear(pose, command, reach, obstacles_xy, safety):
-            return FollowerOutput(command, False, remaining, progress)
+    checks: list[np.ndarray | None] = [obstacles_xy]
+    if obstacles_xy is not None and suspect_xy is not None and len(suspect_xy):
+        checks.insert(0, np.concatenate([np.reshape(obstacles_xy, (-1, 2)), suspect_xy]))
+    for avoid in checks:
+        for lookahead in (params.lookahead_m, params.lookahead_m / 2.0, params.lookahead_m / 4.0):
+            carrot_arc = min(progress + lookahead, total)
+            carrot = np.array([np.interp(carrot_arc, cumulative, path[:, k]) for k in (0, 1)])
+            command = _pursue(pose, carrot, remaining, params)
+            reach = float(np.linalg.norm(carrot - here))
+            if avoid is None or arc_is_clear(pose, command, reach, avoid, safety):
+                return FollowerOutput(command, False, remaining, progress)
     # No arc is clear: turn on the spot to face the nearest carrot first (always safe for a
     # disc), and call it blocked only when already facing it.
     heading_error = _heading_error(pose, carrot)

@@ -4,7 +4,9 @@ centre stays clear of every occupied cell.
 
 The planner keeps paths out of the inflated zone, but a follower cuts corners and an
 obstacle may be mapped only once the robot is already near it; this catches both before the
-bumper does.
+bumper does. Floor next to a mapped obstacle that no beam vouched for down to the floor
+(`suspect_floor_near`) may hide the obstacle's foot: the follower steers clear of it when it
+can.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mapping.distance import distance_to_false
 from mapping.geometry import Pose2D
 from mapping.occupancy import OccupancyGrid
 from motion.commands import VelocityCommand
@@ -29,18 +32,26 @@ class SafetyParams:
     (it arrived before the obstacle was mapped) may go on along or away from it on an arc
     that dips at most leave_tolerance_m [m] closer, never within contact_m [m] (the radius
     and 1 cm): a robot trapped by its own margin would give up every goal.
+    skirt_m [m]: free floor that the grid's vouched layer does not vouch for, this near a
+    mapped obstacle, may hide a part of it the camera never saw (`suspect_floor_near`): the
+    follower keeps `clearance_m` from it where its path lets it (0 turns that off). 0.12 m: a
+    star base's 5 cm beyond its seat plus the seat's edge mapped a cell or two short of it
+    (Freiburg79 seed 3, bench/README.md).
     """
 
     clearance_m: float = 0.25
     step_m: float = 0.02
     leave_tolerance_m: float = 0.02
     contact_m: float = 0.19
+    skirt_m: float = 0.12
 
     def __post_init__(self) -> None:
         for name in ("clearance_m", "step_m", "leave_tolerance_m", "contact_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise MotionError(f"safety parameter {name}={value} must be > 0")
+        if not (math.isfinite(self.skirt_m) and self.skirt_m >= 0.0):
+            raise MotionError(f"safety parameter skirt_m={self.skirt_m} must be ≥ 0")
 
 
 def obstacles_near(
@@ -86,6 +97,39 @@ def obstacles_near(
         if near.any():
             unseen = unseen[_distance_to_segments(unseen, a[near], b[near]) > swept_radius_m]
     return np.concatenate([points, unseen])
+
+
+def suspect_floor_near(
+    grid: OccupancyGrid, x_m: float, y_m: float, radius_m: float, skirt_m: float
+) -> np.ndarray:
+    """(S, 2) float64 centres [m, map frame] of the cells within a square of half-side
+    `radius_m` around (x, y) that may hide an obstacle the main layer does not hold: those
+    the grid's vouched layer holds occupied (and the main one not), and the main layer's
+    free ones that the vouched layer does not hold free within `skirt_m` [m] of a cell
+    either layer holds occupied (a chair's star base reaching past its seat, hidden behind
+    the seat from afar and under the camera's view from near). None (a (0, 2) array)
+    without a vouched layer or with `skirt_m` 0."""
+    vouched = grid.vouched_log_odds
+    g = grid.geometry
+    r0, c0 = (int(v) for v in g.world_to_cell(x_m - radius_m - skirt_m, y_m - radius_m - skirt_m))
+    r1, c1 = (int(v) for v in g.world_to_cell(x_m + radius_m + skirt_m, y_m + radius_m + skirt_m))
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
+    if vouched is None or skirt_m <= 0.0 or r0 >= r1 or c0 >= c1:
+        return np.zeros((0, 2))
+    occupied_at = np.float32(grid.params.occupied_log_odds)
+    free_at = np.float32(grid.params.free_log_odds)
+    main, layer = grid.log_odds[r0:r1, c0:c1], vouched[r0:r1, c0:c1]
+    occupied = main >= occupied_at
+    suspect = (layer >= occupied_at) & ~occupied
+    blocked = occupied | suspect
+    if blocked.any():
+        near = distance_to_false(~blocked) * g.resolution_m <= skirt_m + 1e-9
+        suspect |= near & (main <= free_at) & (layer > free_at)
+    rows, cols = np.nonzero(suspect)
+    points = np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
+    inside = np.all(np.abs(points - [x_m, y_m]) <= radius_m + 0.5 * g.resolution_m, axis=1)
+    return points[inside]
 
 
 def _distance_to_segments(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

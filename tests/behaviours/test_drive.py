@@ -128,3 +128,27 @@ def test_along_its_own_trail_the_robot_passes_nearer_than_the_clearance() -> Non
             assert robot.pose.x_m > 1.8 and not robot.bumped
         else:
             assert leaf.bb.get(keys.EXPLORE_FAILURE) == "blocked" and robot.pose.x_m < 1.025
+
+
+def test_floor_the_camera_never_vouched_for_beside_the_path_does_not_block() -> None:
+    # A post 0.325 m beside the path, its floor unvouched all round: the skirt (0.12 m)
+    # reaches 0.225 m from the path, nearer than clearance_m, yet only a mapped obstacle blocks.
+    from mapping.geometry import GridGeometry
+    from mapping.occupancy import OccupancyGrid
+    from motion.safety import suspect_floor_near
+
+    geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
+    main = np.full((80, 120), -2.0, np.float32)
+    main[int(2.325 / 0.05), int(3.025 / 0.05)] = 3.0  # centre (1.025, 0.325)
+    layer = np.where(main > 0, main, 0.0).astype(np.float32)
+    grid = OccupancyGrid(geo, main, vouched_log_odds=layer)
+    suspect = suspect_floor_near(grid, 1.0, 0.0, 0.7, 0.12)
+    assert np.min(np.abs(suspect[:, 1])) < 0.25
+    bb = py_trees.blackboard.Client(name="map")
+    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, grid)
+    _squeeze(False)
+    robot = FakeRobot()
+    leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]])
+    assert _run(leaf, robot, 400)[-1] == Status.SUCCESS
+    assert robot.pose.x_m > 1.8 and not robot.bumped

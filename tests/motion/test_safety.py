@@ -12,7 +12,13 @@ from mapping.occupancy import OccupancyGrid
 from motion.commands import VelocityCommand
 from motion.errors import MotionError
 from motion.path_follower import FollowerParams, follow_path
-from motion.safety import SafetyParams, arc_is_clear, arc_poses, obstacles_near
+from motion.safety import (
+    SafetyParams,
+    arc_is_clear,
+    arc_poses,
+    obstacles_near,
+    suspect_floor_near,
+)
 
 
 def test_arc_poses_follow_straight_lines_and_circles() -> None:
@@ -111,9 +117,62 @@ def test_the_follower_shortens_its_carrot_round_a_corner_and_blocks_in_a_dead_en
     assert blocked.blocked and blocked.command == VelocityCommand(0.0, 0.0)
 
 
+def _seat_edge_grid(vouched: bool = True) -> OccupancyGrid:
+    """Free floor with a mapped edge at x = 1.025 m (column 20, y 0.525–1.475 m); the vouched
+    layer holds the floor east of it (x ≥ 1.05 m) unvouched, and one cell at (0.275, 0.275)
+    occupied that the main layer holds free (a seat looked over from too near)."""
+    geo = GridGeometry(0.05, 0.0, 0.0, 40, 40)
+    main = np.full((40, 40), -2.0, np.float32)
+    main[10:30, 20] = 3.0
+    layer = np.full((40, 40), -2.0, np.float32)
+    layer[:, 21:] = 0.0
+    layer[10:30, 20] = 3.0
+    layer[5, 5] = 3.0
+    return OccupancyGrid(geo, main, vouched_log_odds=layer if vouched else None)
+
+
+def test_suspect_floor_is_unvouched_floor_at_an_obstacles_edge() -> None:
+    grid = _seat_edge_grid()
+    suspect = suspect_floor_near(grid, 1.0, 1.0, 0.6, 0.12)
+    # Columns 21 and 22 (x 1.075, 1.125 m: within 0.12 m of the edge), not the edge itself,
+    # not column 23 (0.15 m away), not the vouched floor west of the edge.
+    assert suspect.shape[0] > 0
+    np.testing.assert_allclose(np.unique(np.round(suspect[:, 0], 3)), [1.075, 1.125])
+    assert np.isclose(suspect, [1.125, 1.025]).all(axis=1).any()
+    assert np.all(np.abs(suspect - [1.0, 1.0]) <= 0.6 + 0.025)
+    # What only the vouched layer holds occupied is suspect; the vouched floor round it is not.
+    np.testing.assert_allclose(suspect_floor_near(grid, 0.3, 0.3, 0.2, 0.12), [[0.275, 0.275]])
+    assert suspect_floor_near(_seat_edge_grid(vouched=False), 1.0, 1.0, 0.6, 0.12).shape == (0, 2)
+    assert suspect_floor_near(grid, 1.0, 1.0, 0.6, 0.0).shape == (0, 2)
+
+
+def test_the_follower_keeps_clear_of_suspect_floor_where_it_can_but_is_not_blocked_by_it() -> None:
+    # The L-shaped path of the test above, the late cell now only suspect: a nearer carrot
+    # keeps clear of it.
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    pose = Pose2D(0.75, 0.0, 0.0)
+    params = FollowerParams(lookahead_m=0.45)
+    none = np.zeros((0, 2))
+    suspect = np.array([[1.15, 0.2]])
+    free = follow_path(pose, path, 0.75, params, none)
+    kept = follow_path(pose, path, 0.75, params, none, None, suspect)
+    assert not kept.blocked and kept.command != free.command
+    ahead = arc_poses(pose, kept.command, 0.225, 0.02)
+    assert np.min(np.hypot(*(ahead - suspect[0]).T)) >= SafetyParams().clearance_m
+    # Suspect floor all across the way: the robot goes on as if it were not there.
+    wall = np.array([[0.9, y] for y in np.linspace(-0.5, 0.5, 21)])
+    start = Pose2D(0.6, 0.0, 0.0)
+    through = follow_path(start, path, 0.6, params, none, None, wall)
+    assert not through.blocked
+    assert through.command == follow_path(start, path, 0.6, params, none).command
+
+
 def test_safety_parameters_are_checked() -> None:
     with pytest.raises(MotionError, match="clearance_m=-1"):
         SafetyParams(clearance_m=-1.0)
+    with pytest.raises(MotionError, match="skirt_m=-0.1"):
+        SafetyParams(skirt_m=-0.1)
+    assert SafetyParams(skirt_m=0.0).skirt_m == 0.0
 
 
 def test_a_blocked_robot_first_turns_to_face_its_path() -> None:
