@@ -26,9 +26,9 @@ class DrivePath(RobotBehaviour):
     (motion.safety.suspect_floor_near: unvouched floor at a mapped obstacle's edge) is kept
     clear of where a carrot allows it, and never blocks. A path planned along the robot's
     own trail with the margins waived (EXPLORE_SQUEEZE) is checked against `contact_m`
-    instead of `clearance_m`: the robot came in through that gap. RUNNING while driving; SUCCESS within
-    the goal tolerance; FAILURE on a bump, when blocked, or when no progress is made for the
-    stuck window (backend clock). Stops the base when it ends or is pre-empted.
+    instead of `clearance_m`: the robot came in through that gap. RUNNING while driving;
+    SUCCESS within the goal tolerance; FAILURE on a bump, when blocked, or when no progress
+    is made for the stuck window (backend clock). Stops the base when it ends or is pre-empted.
     """
 
     def __init__(
