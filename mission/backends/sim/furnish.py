@@ -1514,7 +1514,8 @@ class _Furnisher:
         self.along_wall(_hand_dryer, "hand_dryer", 1, gap_m=self.wall_offset_m, sides=longs)
         self.along_wall(_towel_dispenser, "towel_dispenser", 1, gap_m=self.wall_offset_m)
         self.along_wall(_bin, "bin", int(rng.integers(1, 3)), gap_m=self.wall_offset_m + 0.02)
-        # a floor drain close to a wall, where the robot's body never reaches anyway
+        # a floor drain close to a wall: 4 mm high, the robot drives over it
+        # (world.ROBOT_GROUND_CLEARANCE_M), the band of the virtual laser starts above it
         drain = [_box(0.0, 0.0, 0.0, 0.16, 0.16, 0.004, "metal_dark")]
         self.along_wall(
             lambda r: (drain, 0.16, 0.16), "floor_drain", 1, gap_m=self.wall_offset_m + 0.04

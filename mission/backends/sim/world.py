@@ -25,6 +25,8 @@ ROBOT_RADIUS_M = 0.18
 """Radius of the TurtleBot2-like base used for reachability and collisions [m]."""
 ROBOT_HEIGHT_M = 0.55
 """Height of the robot with its camera [m]: furniture entirely above it does not block it."""
+ROBOT_GROUND_CLEARANCE_M = 0.01
+"""Height [m] of what the base drives over: a floor drain's 4 mm lip does not block it."""
 DOORWAY_RADIUS_M = 1.0
 """Distance from a door opening within which a place counts as a `doorway` [m]."""
 
@@ -86,6 +88,11 @@ class Primitive:
         """Height of the underside above the floor [m]."""
         return self.center_m[2] - self.half_size_m[2]
 
+    @property
+    def top_m(self) -> float:
+        """Height of the top above the floor [m]."""
+        return self.center_m[2] + self.half_size_m[2]
+
 
 @dataclass
 class World:
@@ -145,10 +152,15 @@ class World:
 
     @cached_property
     def furniture_obstacles(self) -> np.ndarray:
-        """(H, W) bool: cells covered by furniture low enough to block the robot."""
+        """(H, W) bool: cells covered by furniture low enough to block the robot and higher
+        than what it drives over (ROBOT_GROUND_CLEARANCE_M)."""
         from mission.backends.sim.rasterise import rasterise_primitives
 
-        low = [p for p in self.furniture if p.bottom_m < ROBOT_HEIGHT_M]
+        low = [
+            p
+            for p in self.furniture
+            if p.bottom_m < ROBOT_HEIGHT_M and p.top_m > ROBOT_GROUND_CLEARANCE_M
+        ]
         return rasterise_primitives(low, self.geometry)
 
     @cached_property

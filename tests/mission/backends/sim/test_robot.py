@@ -13,7 +13,12 @@ from worlds3d import box_world
 from mapping.geometry import Pose2D
 from mission.backends.sim.errors import PositionError, SimError
 from mission.backends.sim.robot import DiffDriveRobot, DriveLimits, OdometryNoise
-from mission.backends.sim.world import ROBOT_RADIUS_M, Primitive, World
+from mission.backends.sim.world import (
+    ROBOT_GROUND_CLEARANCE_M,
+    ROBOT_RADIUS_M,
+    Primitive,
+    World,
+)
 
 
 def _robot(world: World, start: Pose2D, **kwargs: object) -> DiffDriveRobot:
@@ -72,6 +77,22 @@ def test_furniture_stops_the_robot() -> None:
         robot.step(0.1)
     assert robot.bumped
     assert 3.7 - ROBOT_RADIUS_M - 0.1 < robot.pose.x_m < 3.7 - ROBOT_RADIUS_M + 0.05
+
+
+def test_the_robot_drives_over_a_floor_drain_but_not_a_stall_foot() -> None:
+    # A 4 mm floor drain is under the base's ground clearance; a 2 cm foot is not.
+    drain = Primitive("box", (2.5, 2.0, 0.002), (0.08, 0.08, 0.002), 0.0, "metal_dark", "drain")
+    foot = Primitive("box", (4.0, 2.0, 0.01), (0.05, 0.05, 0.01), 0.0, "metal", "toilet_stall")
+    world = box_world(furniture=(drain, foot))
+    assert drain.top_m < ROBOT_GROUND_CLEARANCE_M < foot.top_m
+    robot = _robot(world, Pose2D(1.0, 2.0, 0.0))
+    robot.command(0.5, 0.0)
+    for _ in range(100):
+        robot.step(0.1)
+    assert robot.bumped and robot.collision_count == 1
+    assert 2.6 < robot.pose.x_m < 3.95 - ROBOT_RADIUS_M + 0.05  # past the drain, at the foot
+    row, col = (int(v) for v in world.geometry.world_to_cell(2.5, 2.0))
+    assert world.reachable_free[row, col]
 
 
 def test_acceleration_and_velocity_limits() -> None:
