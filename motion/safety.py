@@ -107,8 +107,8 @@ def suspect_floor_near(
     the grid's vouched layer holds occupied (and the main one not), and the main layer's
     free ones that the vouched layer does not hold free within `skirt_m` [m] of a cell
     either layer holds occupied (a chair's star base reaching past its seat, hidden behind
-    the seat from afar and under the camera's view from near). None (a (0, 2) array)
-    without a vouched layer or with `skirt_m` 0."""
+    the seat from afar and under the camera's view from near). Empty, (0, 2), without a
+    vouched layer or with `skirt_m` 0."""
     vouched = grid.vouched_log_odds
     g = grid.geometry
     r0, c0 = (int(v) for v in g.world_to_cell(x_m - radius_m - skirt_m, y_m - radius_m - skirt_m))
