@@ -69,22 +69,16 @@ def obstacles_near(
     swept_xy_m: (N, 2) [m], the positions the robot's centre has passed (in order): unknown
     cells whose centre lies within `swept_radius_m` of that polyline are left out, since the
     robot's body has been there (the camera never sees the floor it drives over)."""
-    g = grid.geometry
-    r0, c0 = (int(v) for v in g.world_to_cell(x_m - radius_m, y_m - radius_m))
-    r1, c1 = (int(v) for v in g.world_to_cell(x_m + radius_m, y_m + radius_m))
-    r0, c0 = max(r0, 0), max(c0, 0)
-    r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
-    if r0 >= r1 or c0 >= c1:
+    box = _window(grid, x_m, y_m, radius_m)
+    if box is None:
         return np.zeros((0, 2))
     # Thresholds on the window only: this runs every tick, the grid may be large.
-    window = grid.log_odds[r0:r1, c0:c1]
+    window = grid.log_odds[box]
     occupied = window >= np.float32(grid.params.occupied_log_odds)
-    rows, cols = np.nonzero(occupied)
-    points = np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
+    points = _centres(grid, occupied, box)
     if not unknown:
         return points
-    rows, cols = np.nonzero(~occupied & (window > np.float32(grid.params.free_log_odds)))
-    unseen = np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
+    unseen = _centres(grid, ~occupied & (window > np.float32(grid.params.free_log_odds)), box)
     if swept_xy_m is not None and unseen.shape[0]:
         swept = np.asarray(swept_xy_m, dtype=np.float64).reshape(-1, 2)
         a, b = (swept[:-1], swept[1:]) if swept.shape[0] > 1 else (swept, swept)
@@ -110,26 +104,50 @@ def suspect_floor_near(
     the seat from afar and under the camera's view from near). Empty, (0, 2), without a
     vouched layer or with `skirt_m` 0."""
     vouched = grid.vouched_log_odds
-    g = grid.geometry
-    r0, c0 = (int(v) for v in g.world_to_cell(x_m - radius_m - skirt_m, y_m - radius_m - skirt_m))
-    r1, c1 = (int(v) for v in g.world_to_cell(x_m + radius_m + skirt_m, y_m + radius_m + skirt_m))
-    r0, c0 = max(r0, 0), max(c0, 0)
-    r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
-    if vouched is None or skirt_m <= 0.0 or r0 >= r1 or c0 >= c1:
+    # The skirt is found on the window grown by skirt_m (an obstacle just outside it casts
+    # its skirt inside), then cut back to obstacles_near's window.
+    box = _window(grid, x_m, y_m, radius_m)
+    grown = _window(grid, x_m, y_m, radius_m + skirt_m)
+    if vouched is None or skirt_m <= 0.0 or box is None or grown is None:
         return np.zeros((0, 2))
     occupied_at = np.float32(grid.params.occupied_log_odds)
     free_at = np.float32(grid.params.free_log_odds)
-    main, layer = grid.log_odds[r0:r1, c0:c1], vouched[r0:r1, c0:c1]
+    main, layer = grid.log_odds[grown], vouched[grown]
     occupied = main >= occupied_at
     suspect = (layer >= occupied_at) & ~occupied
     blocked = occupied | suspect
     if blocked.any():
-        near = distance_to_false(~blocked) * g.resolution_m <= skirt_m + 1e-9
+        near = distance_to_false(~blocked) * grid.geometry.resolution_m <= skirt_m + 1e-9
         suspect |= near & (main <= free_at) & (layer > free_at)
-    rows, cols = np.nonzero(suspect)
-    points = np.asarray(g.cell_to_world(rows + r0, cols + c0), dtype=np.float64).reshape(-1, 2)
-    inside = np.all(np.abs(points - [x_m, y_m]) <= radius_m + 0.5 * g.resolution_m, axis=1)
-    return points[inside]
+    (rows, cols), (grown_rows, grown_cols) = box, grown
+    inner = suspect[
+        rows.start - grown_rows.start : rows.stop - grown_rows.start,
+        cols.start - grown_cols.start : cols.stop - grown_cols.start,
+    ]
+    return _centres(grid, inner, box)
+
+
+_Box = tuple[slice, slice]
+
+
+def _window(grid: OccupancyGrid, x_m: float, y_m: float, half_m: float) -> _Box | None:
+    """(rows, cols) slices of the grid's cells within a square of half-side `half_m` [m]
+    around (x, y), clipped to the grid; None when it misses the grid."""
+    g = grid.geometry
+    r0, c0 = (int(v) for v in g.world_to_cell(x_m - half_m, y_m - half_m))
+    r1, c1 = (int(v) for v in g.world_to_cell(x_m + half_m, y_m + half_m))
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
+    if r0 >= r1 or c0 >= c1:
+        return None
+    return slice(r0, r1), slice(c0, c1)
+
+
+def _centres(grid: OccupancyGrid, mask: np.ndarray, box: _Box) -> np.ndarray:
+    """(K, 2) float64 centres [m] of the True cells of `mask`, a window `box` of the grid."""
+    rows, cols = np.nonzero(mask)
+    xy = grid.geometry.cell_to_world(rows + box[0].start, cols + box[1].start)
+    return np.asarray(xy, dtype=np.float64).reshape(-1, 2)
 
 
 def _distance_to_segments(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
