@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from py_trees.common import Access, Status
 
 from behaviours import keys
-from behaviours.robot_behaviour import RobotBehaviour
+from behaviours.ports import ViewListener
+from behaviours.robot_behaviour import RobotBehaviour, needs
 from mapping.geometry import Pose2D, wrap_angle
 from motion.rotation import RotationParams, rotate_to
 from perception.sensors import RgbdFrame
@@ -19,7 +22,8 @@ class CaptureViews(RobotBehaviour):
     PLACE_YAWS (the measured yaw of each, unwrapped so they increase) and PLACE_POSE.
     At each yaw the robot stops, waits `settle_s` on the backend clock, and captures.
     RUNNING while turning; SUCCESS with all views; FAILURE when a turn takes longer than
-    `turn_timeout_s` (the base is blocked). Stops the base when pre-empted.
+    `turn_timeout_s` (the base is blocked). Stops the base when pre-empted. Each frame is
+    handed, as it is taken, to the `view_listener` of setup() if one is given.
     """
 
     def __init__(
@@ -44,6 +48,12 @@ class CaptureViews(RobotBehaviour):
         self._start: Pose2D | None = None
         self._reached_at: float | None = None
         self._turn_started: float = 0.0
+        self._listener: ViewListener | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        if kwargs.get("view_listener") is not None:
+            self._listener = needs(kwargs, "view_listener", ViewListener, self.name)
 
     def initialise(self) -> None:
         self._start = self.robot.pose.pose_map()
@@ -52,6 +62,8 @@ class CaptureViews(RobotBehaviour):
         self._yaws = []
         self._reached_at = None
         self._turn_started = self.robot.clock.now_s()
+        if self._listener is not None:
+            self._listener.views_started()
 
     def update(self) -> Status:
         robot = self.robot
@@ -77,6 +89,8 @@ class CaptureViews(RobotBehaviour):
             self.feedback_message = f"settling for view {index + 1}/{self.n_views}"
             return Status.RUNNING
         self._frames.append(robot.camera.capture())
+        if self._listener is not None:
+            self._listener.view_captured(self._frames[-1].rgb)
         self._yaws.append(self._targets[index] + wrap_angle(yaw - self._targets[index]))
         self._reached_at = None
         self._turn_started = now

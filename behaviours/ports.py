@@ -113,6 +113,19 @@ class PlaceClassifierPort(Protocol):
         ...
 
 
+@runtime_checkable
+class ViewListener(Protocol):
+    """Told of each view as CaptureViews takes it (behaviours.early_views classifies it then)."""
+
+    def views_started(self) -> None:
+        """A place's capture starts: forget the views of one left unfinished."""
+        ...
+
+    def view_captured(self, rgb: np.ndarray) -> None:
+        """The view `rgb` ((H, W, 3) uint8) was just taken."""
+        ...
+
+
 @dataclass(frozen=True, eq=False)
 class ObservedPlace:
     """Everything observed at one place, as the Recorder receives it.

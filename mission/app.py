@@ -13,6 +13,7 @@ from typing import Any, TextIO
 import py_trees
 
 from behaviours import keys
+from behaviours.early_views import EarlyViewClassifier
 from behaviours.ports import RobotPorts
 from mission.backends.sim.backend import SimBackend
 from mission.backends.sim.worldspec import load_world
@@ -85,7 +86,11 @@ def run_sim_mission(
     )
     bag_dir = out_dir / BAG_DIR if record else None
     info = mission_info(mission.params, mission.world, mission.seed, mission.dt_s)
-    with SimBackend(world) as backend, maybe_record(bag_dir, info) as bag:
+    with (
+        SimBackend(world) as backend,
+        maybe_record(bag_dir, info) as bag,
+        EarlyViewClassifier(classifier) as early,
+    ):
 
         def checkpoint(blackboard: dict[str, Any]) -> Callable[[], None]:
             """The robot's state now, saved with `blackboard` when the writer gets to it."""
@@ -116,7 +121,8 @@ def run_sim_mission(
         recorders = Recorders(outputs, bag)
         tree.setup(
             robot=RobotPorts(backend, backend, backend, backend),
-            classifier=classifier,
+            classifier=early,
+            view_listener=early,
             recorder=recorders,
         )
         progress_state = {"next_coverage": backend.now_s(), "places": outputs.place_count}

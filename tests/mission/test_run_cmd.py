@@ -212,10 +212,12 @@ def test_a_mission_that_ends_in_error_says_why_in_one_line(
 ) -> None:
     from perception.classifier.classifier import PlaceClassifier
 
-    def broken(self: object, **_: object) -> None:
+    def broken(self: object, *_: object, **__: object) -> None:
         raise RuntimeError("the classifier broke")
 
-    monkeypatch.setattr(PlaceClassifier, "classify", broken)
+    # Both ways of classifying a place (its views early, on a background thread, or all at
+    # once) go through log_probabilities.
+    monkeypatch.setattr(PlaceClassifier, "log_probabilities", broken)
     out = tmp_path / "run"
     assert main(["run", "--world", "office:3", "--max-sim-time", "30", "--out", str(out)]) == 1
     # the live progress line (t= …, rewritten with \r) comes first; then the one error line

@@ -53,6 +53,7 @@ def run_node(
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 
+    from behaviours.early_views import EarlyViewClassifier
     from mission.outputs import MissionOutputs, mission_log
     from mission.recording import Recorders
     from perception.classifier.classifier import PlaceClassifier
@@ -92,11 +93,14 @@ def run_node(
     out_dir = Path(params.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     outputs = MissionOutputs(out_dir, mission_log(out_dir, "ros2"))
-    classifier = PlaceClassifier(params.model or shipped_model_path(), runtime="onnx")
+    classifier = EarlyViewClassifier(
+        PlaceClassifier(params.model or shipped_model_path(), runtime="onnx")
+    )
     tree = py_trees.trees.BehaviourTree(create_exploration_tree(tree_params))
     tree.setup(
         robot=ports.robot_ports(),
         classifier=classifier,
+        view_listener=classifier,
         recorder=Recorders(outputs, ports),
     )
     state = {"done": False, "code": 0}
@@ -135,6 +139,7 @@ def run_node(
     finally:
         ports.stop()
         outputs.mission_finished(dict(py_trees.blackboard.Blackboard.storage))
+        classifier.close()
         node.destroy_node()
         rclpy.try_shutdown()
     return int(state["code"])

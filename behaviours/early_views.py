@@ -1,0 +1,107 @@
+"""Classifying a place's views while the robot still turns: each view CaptureViews takes is
+classified at once on a background thread, so that ClassifyPlace finds the work done.
+
+A `views`-input classifier classifies every view alone and fuses the views' log-probabilities
+by their mean (perception.classifier.classifier), so starting each view early changes when
+the work is done, not its result. On the simulator it takes the classifier's 90–110 ms a
+place off the tick that classifies (office_a: 165 places).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import Future, ThreadPoolExecutor
+from types import TracebackType
+from typing import Protocol
+
+import numpy as np
+
+from perception.classifier.classifier import Classification, fuse_views
+
+
+class ViewsClassifier(Protocol):
+    """What EarlyViewClassifier needs of the classifier it wraps (perception's
+    PlaceClassifier): the per-image log-probabilities, its own classify() and its input mode."""
+
+    @property
+    def model_info(self) -> object:
+        """Has `input_mode`: "views", "views_pooled" or "panorama"."""
+        ...
+
+    def log_probabilities(self, images: list[np.ndarray], names: str = "view") -> np.ndarray:
+        """(N, 8) log-probabilities of N RGB uint8 images."""
+        ...
+
+    def classify(
+        self, views: list[np.ndarray] | None = None, panorama: np.ndarray | None = None
+    ) -> Classification:
+        """Classify one place."""
+        ...
+
+
+class EarlyViewClassifier:
+    """A place classifier (behaviours.ports.PlaceClassifierPort) that is also CaptureViews'
+    view listener (behaviours.ports.ViewListener).
+
+    `views_started()` forgets what a place left unfinished (a capture pre-empted or failed);
+    `view_captured(rgb)` starts classifying one view on the background thread; `classify(views=…)`
+    fuses the log-probabilities of those views, waiting for any still running and classifying
+    at once any it was not handed (compared by identity: the frames' own arrays). A model of
+    another input mode (`views_pooled`, `panorama`) needs the whole place: the views are not
+    started early and classify() is the wrapped classifier's. A classifier's error (one line,
+    perception.errors) is raised by classify(), as the wrapped one would raise it.
+    """
+
+    def __init__(self, classifier: ViewsClassifier) -> None:
+        self.classifier = classifier
+        self.early = getattr(classifier.model_info, "input_mode", None) == "views"
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="classify views")
+        self._pending: list[tuple[np.ndarray, Future[np.ndarray]]] = []
+
+    @property
+    def model_info(self) -> object:
+        """The wrapped classifier's model information."""
+        return self.classifier.model_info
+
+    def views_started(self) -> None:
+        """A new place: drop the views handed in for an unfinished one."""
+        for _, future in self._pending:
+            future.cancel()
+        self._pending = []
+
+    def view_captured(self, rgb: np.ndarray) -> None:
+        """Start classifying the view `rgb` ((H, W, 3) uint8) in the background."""
+        if self.early:
+            future = self._worker.submit(self.classifier.log_probabilities, [rgb])
+            self._pending.append((rgb, future))
+
+    def classify(
+        self, views: list[np.ndarray] | None = None, panorama: np.ndarray | None = None
+    ) -> Classification:
+        """The place's classification, as the wrapped classifier gives it."""
+        pending, self._pending = self._pending, []
+        if not self.early or not views:
+            return self.classifier.classify(views=views, panorama=panorama)
+        started = {id(rgb): future for rgb, future in pending}
+        rows = [
+            started[id(view)].result()
+            if id(view) in started
+            else self.classifier.log_probabilities([view])
+            for view in views
+        ]
+        return Classification.from_log_probabilities(fuse_views(np.concatenate(rows)))
+
+    def close(self) -> None:
+        """Stop the background thread (idempotent)."""
+        self.views_started()
+        self._worker.shutdown(wait=True)
+
+    def __enter__(self) -> EarlyViewClassifier:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
