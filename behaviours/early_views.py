@@ -3,8 +3,11 @@ classified at once on a background thread, so that ClassifyPlace finds the work 
 
 A `views`-input classifier classifies every view alone and fuses the views' log-probabilities
 by their mean (perception.classifier.classifier), so starting each view early changes when
-the work is done, not its result. On the simulator it takes the classifier's 90–110 ms a
-place off the tick that classifies (office_a: 165 places).
+the work is done, not what it finds: with onnxruntime (the mission's runtime unless
+`mission.runtime: torch`) a view alone gives the same log-probabilities, bit for bit, as in
+the batch of eight; torch's convolutions differ by up to 1e-5 between the two (the shipped
+model, 20 places of office_a). On the simulator it takes the classifier's 80–110 ms a place
+off the tick that classifies, while the robot turns (office_a alone: 184 s → 169 s).
 """
 
 from __future__ import annotations
