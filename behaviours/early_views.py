@@ -19,6 +19,7 @@ from typing import Protocol
 import numpy as np
 
 from perception.classifier.classifier import Classification, fuse_views
+from perception.classifier.preprocess import check_image
 
 
 class ViewsClassifier(Protocol):
@@ -51,7 +52,8 @@ class EarlyViewClassifier:
     at once any it was not handed (compared by identity: the frames' own arrays). A model of
     another input mode (`views_pooled`, `panorama`) needs the whole place: the views are not
     started early and classify() is the wrapped classifier's. A classifier's error (one line,
-    perception.errors) is raised by classify(), as the wrapped one would raise it.
+    perception.errors) is raised by classify(), as the wrapped one would raise it; a bad view
+    (shape, dtype, all black) is named by its place among the views, as there.
     """
 
     def __init__(self, classifier: ViewsClassifier) -> None:
@@ -84,6 +86,8 @@ class EarlyViewClassifier:
         pending, self._pending = self._pending, []
         if not self.early or not views:
             return self.classifier.classify(views=views, panorama=panorama)
+        for i, view in enumerate(views):  # a bad view named by its place among the views
+            check_image(view, f"view {i}")
         started = {id(rgb): future for rgb, future in pending}
         rows = [
             started[id(view)].result()

@@ -50,7 +50,7 @@ class RecordingClassifier:
 
 
 def _views(n: int = 8) -> list[np.ndarray]:
-    return [np.full((4, 6, 3), 10 * i + 1, np.uint8) for i in range(n)]
+    return [np.full((10, 12, 3), 10 * i + 20, np.uint8) for i in range(n)]
 
 
 def test_views_handed_in_early_are_classified_in_the_background_with_the_same_result() -> None:
@@ -96,11 +96,21 @@ def test_a_model_of_another_input_mode_gets_the_whole_place() -> None:
 
 
 def test_an_error_in_the_background_is_raised_by_classify() -> None:
-    inner, views = RecordingClassifier(fail_on=31), _views()
+    inner, views = RecordingClassifier(fail_on=30), _views()
     with EarlyViewClassifier(inner) as early:
         for view in views:
             early.view_captured(view)
         with pytest.raises(ClassifierError, match="all black"):
+            early.classify(views=views)
+
+
+def test_a_bad_view_is_named_by_its_place_among_the_views() -> None:
+    views = _views()
+    views[3] = np.zeros_like(views[3])
+    with EarlyViewClassifier(RecordingClassifier()) as early:
+        for view in views:
+            early.view_captured(view)
+        with pytest.raises(ClassifierError, match=r"^view 3 is all black \(max value 0\)$"):
             early.classify(views=views)
 
 
