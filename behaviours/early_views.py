@@ -13,7 +13,6 @@ off the tick that classifies, while the robot turns (office_a alone: 184 s → 1
 from __future__ import annotations
 
 from concurrent.futures import Future, ThreadPoolExecutor
-from types import TracebackType
 from typing import Protocol
 
 import numpy as np
@@ -22,13 +21,20 @@ from perception.classifier.classifier import Classification, fuse_views
 from perception.classifier.preprocess import check_image
 
 
+class _InputMode(Protocol):
+    @property
+    def input_mode(self) -> str:
+        """One of "views", "views_pooled" and "panorama"."""
+        ...
+
+
 class ViewsClassifier(Protocol):
     """What EarlyViewClassifier needs of the classifier it wraps (perception's
     PlaceClassifier): the per-image log-probabilities, its own classify() and its input mode."""
 
     @property
-    def model_info(self) -> object:
-        """Has `input_mode`: "views", "views_pooled" or "panorama"."""
+    def model_info(self) -> _InputMode:
+        """The checkpoint's description (perception.classifier.checkpoint.ModelInfo)."""
         ...
 
     def log_probabilities(self, images: list[np.ndarray], names: str = "view") -> np.ndarray:
@@ -53,19 +59,15 @@ class EarlyViewClassifier:
     another input mode (`views_pooled`, `panorama`) needs the whole place: the views are not
     started early and classify() is the wrapped classifier's. A classifier's error (one line,
     perception.errors) is raised by classify(), as the wrapped one would raise it; a bad view
-    (shape, dtype, all black) is named by its place among the views, as there.
+    (shape, dtype, all black) is named by its place among the views, as there. `close()`
+    stops the thread (use it with contextlib.closing).
     """
 
     def __init__(self, classifier: ViewsClassifier) -> None:
         self.classifier = classifier
-        self.early = getattr(classifier.model_info, "input_mode", None) == "views"
+        self.early = classifier.model_info.input_mode == "views"
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="classify views")
         self._pending: list[tuple[np.ndarray, Future[np.ndarray]]] = []
-
-    @property
-    def model_info(self) -> object:
-        """The wrapped classifier's model information."""
-        return self.classifier.model_info
 
     def views_started(self) -> None:
         """A new place: drop the views handed in for an unfinished one."""
@@ -101,14 +103,3 @@ class EarlyViewClassifier:
         """Stop the background thread (idempotent)."""
         self.views_started()
         self._worker.shutdown(wait=True)
-
-    def __enter__(self) -> EarlyViewClassifier:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()

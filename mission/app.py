@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import sys
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -89,7 +90,7 @@ def run_sim_mission(
     with (
         SimBackend(world) as backend,
         maybe_record(bag_dir, info) as bag,
-        EarlyViewClassifier(classifier) as early,
+        closing(EarlyViewClassifier(classifier)) as early,
     ):
 
         def checkpoint(blackboard: dict[str, Any]) -> Callable[[], None]:

@@ -4,6 +4,7 @@ place's classification the wrapped classifier's; views of an unfinished place dr
 from __future__ import annotations
 
 import threading
+from contextlib import closing
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,7 +56,7 @@ def _views(n: int = 8) -> list[np.ndarray]:
 
 def test_views_handed_in_early_are_classified_in_the_background_with_the_same_result() -> None:
     inner, views = RecordingClassifier(), _views()
-    with EarlyViewClassifier(inner) as early:
+    with closing(EarlyViewClassifier(inner)) as early:
         early.views_started()
         for view in views:
             early.view_captured(view)
@@ -69,7 +70,7 @@ def test_views_handed_in_early_are_classified_in_the_background_with_the_same_re
 def test_a_view_not_handed_in_is_classified_at_once_and_stale_views_are_dropped() -> None:
     inner, views, stale = RecordingClassifier(), _views(), _views(3)
     here = threading.current_thread().name
-    with EarlyViewClassifier(inner) as early:
+    with closing(EarlyViewClassifier(inner)) as early:
         for view in stale:  # a capture pre-empted after three views
             early.view_captured(view)
         early.views_started()
@@ -87,7 +88,7 @@ def test_a_view_not_handed_in_is_classified_at_once_and_stale_views_are_dropped(
 
 def test_a_model_of_another_input_mode_gets_the_whole_place() -> None:
     inner, views = RecordingClassifier("views_pooled"), _views()
-    with EarlyViewClassifier(inner) as early:
+    with closing(EarlyViewClassifier(inner)) as early:
         for view in views:
             early.view_captured(view)
         early.classify(views=views)
@@ -97,7 +98,7 @@ def test_a_model_of_another_input_mode_gets_the_whole_place() -> None:
 
 def test_an_error_in_the_background_is_raised_by_classify() -> None:
     inner, views = RecordingClassifier(fail_on=30), _views()
-    with EarlyViewClassifier(inner) as early:
+    with closing(EarlyViewClassifier(inner)) as early:
         for view in views:
             early.view_captured(view)
         with pytest.raises(ClassifierError, match="all black"):
@@ -107,7 +108,7 @@ def test_an_error_in_the_background_is_raised_by_classify() -> None:
 def test_a_bad_view_is_named_by_its_place_among_the_views() -> None:
     views = _views()
     views[3] = np.zeros_like(views[3])
-    with EarlyViewClassifier(RecordingClassifier()) as early:
+    with closing(EarlyViewClassifier(RecordingClassifier())) as early:
         for view in views:
             early.view_captured(view)
         with pytest.raises(ClassifierError, match=r"^view 3 is all black \(max value 0\)$"):

@@ -447,8 +447,8 @@ def test_a_grid_with_a_vouched_layer_gives_it_scans_without_vouch_from_too() -> 
     assert grid.unvouched_mask()[near] and grid.vouched_log_odds is not None
     seat_before = float(grid.vouched_log_odds[seat])  # cleared by the first scan
     grid.update(_ahead(1.5), Pose2D(0.0, 0.0, 0.0), clear_from_m=0.3)
-    vouched = grid.vouched_log_odds
-    assert vouched is not None
+    vouched = grid.vouched_log_odds  # kept, and grown with the grid
+    assert vouched is not None and vouched.shape == grid.log_odds.shape
     assert vouched[near] < 0.0 and vouched[_cell(grid, 0.2)] == 0.0
     assert vouched[seat] == pytest.approx(seat_before + grid.params.log_odds_hit)
 
