@@ -12,7 +12,7 @@ from behaviours import keys
 from behaviours.board import squeezing
 from behaviours.robot_behaviour import RobotBehaviour
 from motion.path_follower import FollowerParams, follow_path
-from motion.safety import SafetyParams, obstacles_near, suspect_floor_near
+from motion.safety import SafetyParams, obstacles_near, suspect_floor_near, unseen_near
 from motion.stuck import StuckDetector, StuckParams
 
 
@@ -23,9 +23,11 @@ class DrivePath(RobotBehaviour):
     EXPLORE_FAILURE ("bumped", "stuck", "blocked" or ""). Every command is checked against
     the mapped obstacles near the robot (motion.safety); when no carrot gives a clear arc the
     drive fails as "blocked" before touching anything. Floor that may hide an obstacle
-    (motion.safety.suspect_floor_near: unvouched floor at a mapped obstacle's edge) is kept
-    clear of where a carrot allows it, and never blocks. A path planned along the robot's
-    own trail with the margins waived (EXPLORE_SQUEEZE) is checked against `contact_m`
+    (motion.safety.suspect_floor_near: unvouched floor at a mapped obstacle's edge) and
+    unknown cells (motion.safety.unseen_near: the planner keeps its margin from them, but pure
+    pursuit cuts corners, and a pocket no beam entered may be a seat whose edge no beam hit)
+    are kept clear of where a carrot allows it, and never block. A path planned along the
+    robot's own trail with the margins waived (EXPLORE_SQUEEZE) is checked against `contact_m`
     instead of `clearance_m`: the robot came in through that gap. RUNNING while driving;
     SUCCESS within the goal tolerance; FAILURE on a bump, when blocked, or when no progress
     is made for the stuck window (backend clock). Stops the base when it ends or is pre-empted.
@@ -75,7 +77,12 @@ class DrivePath(RobotBehaviour):
             grid = self.bb.get(keys.MAP_OCCUPANCY)
             reach_m = self.params.lookahead_m + self.safety.clearance_m
             obstacles = obstacles_near(grid, pose.x_m, pose.y_m, reach_m)
-            suspect = suspect_floor_near(grid, pose.x_m, pose.y_m, reach_m, self.safety.skirt_m)
+            suspect = np.concatenate(
+                [
+                    suspect_floor_near(grid, pose.x_m, pose.y_m, reach_m, self.safety.skirt_m),
+                    unseen_near(grid, pose.x_m, pose.y_m, reach_m),
+                ]
+            )
         out = follow_path(
             pose, self._path, self._progress_m, self.params, obstacles, self._check, suspect
         )

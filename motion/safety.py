@@ -6,7 +6,8 @@ The planner keeps paths out of the inflated zone, but a follower cuts corners an
 obstacle may be mapped only once the robot is already near it; this catches both before the
 bumper does. Floor next to a mapped obstacle that no beam vouched for down to the floor
 (`suspect_floor_near`) may hide the obstacle's foot: the follower steers clear of it when it
-can.
+can, and so of unknown cells (`unseen_near`: a pocket no beam entered, which the planner
+kept its margin from but pure pursuit may cut towards, can be a seat whose edge no beam hit).
 """
 
 from __future__ import annotations
@@ -63,8 +64,32 @@ def obstacles_near(
     swept_xy_m: np.ndarray | None = None,
     swept_radius_m: float = 0.0,
 ) -> np.ndarray:
-    """(K, 2) float64 centres [m, map frame] of the grid's occupied cells — and its unknown
-    ones with `unknown` — within a square of half-side `radius_m` around (x, y).
+    """(K, 2) float64 centres [m, map frame] of the grid's occupied cells — and, with
+    `unknown`, its unknown ones as `unseen_near` gives them (`swept_xy_m`, `swept_radius_m`)
+    — within a square of half-side `radius_m` around (x, y)."""
+    box = _window(grid, x_m, y_m, radius_m)
+    if box is None:
+        return np.zeros((0, 2))
+    # Thresholds on the window only: this runs every tick, the grid may be large.
+    occupied = grid.log_odds[box] >= np.float32(grid.params.occupied_log_odds)
+    points = _centres(grid, occupied, box)
+    if not unknown:
+        return points
+    unseen = unseen_near(grid, x_m, y_m, radius_m, swept_xy_m, swept_radius_m)
+    return np.concatenate([points, unseen])
+
+
+def unseen_near(
+    grid: OccupancyGrid,
+    x_m: float,
+    y_m: float,
+    radius_m: float,
+    swept_xy_m: np.ndarray | None = None,
+    swept_radius_m: float = 0.0,
+) -> np.ndarray:
+    """(U, 2) float64 centres [m, map frame] of the grid's unknown cells (neither occupied nor
+    free) within a square of half-side `radius_m` around (x, y): space no beam has shown
+    free, such as the inside of a piece of furniture whose edge no beam hit.
 
     swept_xy_m: (N, 2) [m], the positions the robot's centre has passed (in order): unknown
     cells whose centre lies within `swept_radius_m` of that polyline are left out, since the
@@ -72,13 +97,12 @@ def obstacles_near(
     box = _window(grid, x_m, y_m, radius_m)
     if box is None:
         return np.zeros((0, 2))
-    # Thresholds on the window only: this runs every tick, the grid may be large.
+    # Thresholds on the window only: the follower calls this every tick.
     window = grid.log_odds[box]
-    occupied = window >= np.float32(grid.params.occupied_log_odds)
-    points = _centres(grid, occupied, box)
-    if not unknown:
-        return points
-    unseen = _centres(grid, ~occupied & (window > np.float32(grid.params.free_log_odds)), box)
+    unknown = (window < np.float32(grid.params.occupied_log_odds)) & (
+        window > np.float32(grid.params.free_log_odds)
+    )
+    unseen = _centres(grid, unknown, box)
     if swept_xy_m is not None and unseen.shape[0]:
         swept = np.asarray(swept_xy_m, dtype=np.float64).reshape(-1, 2)
         a, b = (swept[:-1], swept[1:]) if swept.shape[0] > 1 else (swept, swept)
@@ -90,7 +114,7 @@ def obstacles_near(
         )
         if near.any():
             unseen = unseen[_distance_to_segments(unseen, a[near], b[near]) > swept_radius_m]
-    return np.concatenate([points, unseen])
+    return unseen
 
 
 def suspect_floor_near(

@@ -152,3 +152,43 @@ def test_floor_the_camera_never_vouched_for_beside_the_path_does_not_block() -> 
     leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]])
     assert _run(leaf, robot, 400)[-1] == Status.SUCCESS
     assert robot.pose.x_m > 1.8 and not robot.bumped
+
+
+def _corner_run(pocket: bool) -> tuple[list[Status], float]:
+    """Drive round a 45° bend, (0, 0) → (1, 0) → (2, 1), past a 0.1 m square of cells inside
+    it whose nearest cell centre, (0.875, 0.275), lies 0.275 and 0.283 m from the legs (beyond
+    the planner's unknown margin, 0.25 m): unknown when `pocket` (the inside of a seat no beam
+    hit), else free like the rest. Returns the statuses and the robot's least distance [m] to
+    that cell centre."""
+    from mapping.geometry import GridGeometry
+    from mapping.occupancy import OccupancyGrid
+
+    geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
+    log_odds = np.full((80, 120), -2.0, np.float32)
+    if pocket:
+        log_odds[45:47, 56:58] = 0.0  # cells x 0.80 … 0.90 m, y 0.25 … 0.35 m
+    bb = py_trees.blackboard.Client(name="map")
+    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(geo, log_odds))
+    _squeeze(False)
+    robot = FakeRobot()
+    leaf = _drive(robot, [[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]])
+    statuses, nearest = [], np.inf
+    for _ in range(400):
+        leaf.tick_once()
+        statuses.append(leaf.status)
+        nearest = min(nearest, float(np.hypot(robot.pose.x_m - 0.875, robot.pose.y_m - 0.275)))
+        if leaf.status != Status.RUNNING:
+            break
+        robot.advance(0.1)
+    return statuses, nearest
+
+
+def test_the_robot_keeps_clear_of_unknown_cells_where_pure_pursuit_would_cut_a_corner() -> None:
+    # Free all round, pure pursuit cuts the bend to within the clearance (0.25 m) of where the
+    # cells are (0.234 m); with them unknown it keeps the clearance from them, and arrives.
+    cut, cut_nearest = _corner_run(pocket=False)
+    kept, kept_nearest = _corner_run(pocket=True)
+    assert cut[-1] == kept[-1] == Status.SUCCESS
+    assert cut_nearest < 0.24
+    assert kept_nearest >= 0.25

@@ -18,6 +18,7 @@ from motion.safety import (
     arc_poses,
     obstacles_near,
     suspect_floor_near,
+    unseen_near,
 )
 
 
@@ -96,6 +97,21 @@ def test_unknown_cells_the_robot_has_driven_over_are_left_out() -> None:
     crossed[10, 11] = 3.0  # an occupied cell under the trail is never left out
     near = obstacles_near(OccupancyGrid(geo, crossed), 0.5, 0.5, 0.4, True, trail, 0.19)
     assert np.isclose(near, [0.575, 0.525]).all(axis=1).any()
+
+
+def test_unseen_near_lists_the_unknown_cells_only() -> None:
+    geo = GridGeometry(0.05, 0.0, 0.0, 20, 20)
+    log_odds = np.full((20, 20), -2.0, np.float32)
+    log_odds[10, 4:8] = 0.0  # unknown, centres x 0.225 … 0.375, y 0.525
+    log_odds[10, 8] = 3.0  # occupied
+    log_odds[10, 9] = -0.1  # undecided (between the free and occupied thresholds)
+    grid = OccupancyGrid(geo, log_odds)
+    unseen = unseen_near(grid, 0.5, 0.5, 0.4)
+    np.testing.assert_allclose(np.sort(unseen[:, 0]), [0.225, 0.275, 0.325, 0.375, 0.475])
+    assert np.all(unseen[:, 1] == 0.525)
+    swept = unseen_near(grid, 0.5, 0.5, 0.4, np.array([[0.225, 0.0], [0.225, 1.0]]), 0.06)
+    np.testing.assert_allclose(np.sort(swept[:, 0]), [0.325, 0.375, 0.475])
+    assert unseen_near(grid, 30.0, 30.0, 0.5).shape == (0, 2)
 
 
 def test_the_follower_shortens_its_carrot_round_a_corner_and_blocks_in_a_dead_end() -> None:
