@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import py_trees
 from fakes import FakeRobot
@@ -9,6 +11,9 @@ from py_trees.common import Status
 
 from behaviours import keys
 from behaviours.drive import DrivePath
+from mapping.geometry import GridGeometry
+from mapping.occupancy import OccupancyGrid
+from motion.safety import suspect_floor_near
 from motion.stuck import StuckParams
 
 
@@ -21,11 +26,17 @@ def _drive(robot: FakeRobot, path: list[list[float]], **kwargs: object) -> Drive
     return leaf
 
 
-def _run(leaf: DrivePath, robot: FakeRobot, ticks: int) -> list[Status]:
+def _run(
+    leaf: DrivePath, robot: FakeRobot, ticks: int, each_tick: Callable[[], None] | None = None
+) -> list[Status]:
+    """Tick `leaf` until it stops running (at most `ticks` times), the robot advancing 0.1 s
+    between ticks; `each_tick` is called after every tick."""
     statuses = []
     for _ in range(ticks):
         leaf.tick_once()
         statuses.append(leaf.status)
+        if each_tick is not None:
+            each_tick()
         if leaf.status != Status.RUNNING:
             break
         robot.advance(0.1)
@@ -70,17 +81,19 @@ def test_pre_emption_stops_the_base() -> None:
     assert robot.command == (0.0, 0.0) and leaf.status == Status.INVALID
 
 
-def _map_with_wall_at(x_m: float) -> None:
-    from mapping.geometry import GridGeometry
-    from mapping.occupancy import OccupancyGrid
+def _put_map(grid: OccupancyGrid) -> None:
+    """Set MAP_OCCUPANCY on the blackboard."""
+    bb = py_trees.blackboard.Client(name="map")
+    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
+    bb.set(keys.MAP_OCCUPANCY, grid)
 
+
+def _map_with_wall_at(x_m: float) -> None:
     geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
     log_odds = np.zeros((80, 120), np.float32)
     col = int((x_m + 2.0) / 0.05)
     log_odds[:, col] = 3.0
-    bb = py_trees.blackboard.Client(name="map")
-    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
-    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(geo, log_odds))
+    _put_map(OccupancyGrid(geo, log_odds))
 
 
 def test_a_mapped_obstacle_across_the_path_blocks_before_the_bumper_does() -> None:
@@ -97,15 +110,10 @@ def test_a_mapped_obstacle_across_the_path_blocks_before_the_bumper_does() -> No
 
 def _map_with_post_at(x_m: float, y_m: float) -> None:
     """A mapped obstacle cell centred on (x_m, y_m) (cells of 0.05 m from (−2, −2))."""
-    from mapping.geometry import GridGeometry
-    from mapping.occupancy import OccupancyGrid
-
     geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
     log_odds = np.zeros((80, 120), np.float32)
     log_odds[int((y_m + 2.0) / 0.05), int((x_m + 2.0) / 0.05)] = 3.0
-    bb = py_trees.blackboard.Client(name="map")
-    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
-    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(geo, log_odds))
+    _put_map(OccupancyGrid(geo, log_odds))
 
 
 def _squeeze(on: bool) -> None:
@@ -133,10 +141,6 @@ def test_along_its_own_trail_the_robot_passes_nearer_than_the_clearance() -> Non
 def test_floor_the_camera_never_vouched_for_beside_the_path_does_not_block() -> None:
     # A post 0.325 m beside the path, its floor unvouched all round: the skirt (0.12 m)
     # reaches 0.225 m from the path, nearer than clearance_m, yet only a mapped obstacle blocks.
-    from mapping.geometry import GridGeometry
-    from mapping.occupancy import OccupancyGrid
-    from motion.safety import suspect_floor_near
-
     geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
     main = np.full((80, 120), -2.0, np.float32)
     main[int(2.325 / 0.05), int(3.025 / 0.05)] = 3.0  # centre (1.025, 0.325)
@@ -144,9 +148,7 @@ def test_floor_the_camera_never_vouched_for_beside_the_path_does_not_block() -> 
     grid = OccupancyGrid(geo, main, vouched_log_odds=layer)
     suspect = suspect_floor_near(grid, 1.0, 0.0, 0.7, 0.12)
     assert np.min(np.abs(suspect[:, 1])) < 0.25
-    bb = py_trees.blackboard.Client(name="map")
-    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
-    bb.set(keys.MAP_OCCUPANCY, grid)
+    _put_map(grid)
     _squeeze(False)
     robot = FakeRobot()
     leaf = _drive(robot, [[0.0, 0.0], [2.0, 0.0]])
@@ -160,28 +162,20 @@ def _corner_run(pocket: bool) -> tuple[list[Status], float]:
     the planner's unknown margin, 0.25 m): unknown when `pocket` (the inside of a seat no beam
     hit), else free like the rest. Returns the statuses and the robot's least distance [m] to
     that cell centre."""
-    from mapping.geometry import GridGeometry
-    from mapping.occupancy import OccupancyGrid
-
     geo = GridGeometry(0.05, -2.0, -2.0, 120, 80)
     log_odds = np.full((80, 120), -2.0, np.float32)
     if pocket:
         log_odds[45:47, 56:58] = 0.0  # cells x 0.80 … 0.90 m, y 0.25 … 0.35 m
-    bb = py_trees.blackboard.Client(name="map")
-    bb.register_key(key=keys.MAP_OCCUPANCY, access=py_trees.common.Access.WRITE)
-    bb.set(keys.MAP_OCCUPANCY, OccupancyGrid(geo, log_odds))
+    _put_map(OccupancyGrid(geo, log_odds))
     _squeeze(False)
     robot = FakeRobot()
     leaf = _drive(robot, [[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]])
-    statuses, nearest = [], np.inf
-    for _ in range(400):
-        leaf.tick_once()
-        statuses.append(leaf.status)
-        nearest = min(nearest, float(np.hypot(robot.pose.x_m - 0.875, robot.pose.y_m - 0.275)))
-        if leaf.status != Status.RUNNING:
-            break
-        robot.advance(0.1)
-    return statuses, nearest
+    distances: list[float] = []
+
+    def watch() -> None:
+        distances.append(float(np.hypot(robot.pose.x_m - 0.875, robot.pose.y_m - 0.275)))
+
+    return _run(leaf, robot, 400, watch), min(distances)
 
 
 def test_the_robot_keeps_clear_of_unknown_cells_where_pure_pursuit_would_cut_a_corner() -> None:
