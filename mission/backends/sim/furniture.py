@@ -52,6 +52,7 @@ def rounded_size(rng: np.random.Generator, lo: float, hi: float, step: float = 0
 
 
 def chair(rng: np.random.Generator, fabric: str) -> tuple[list[Local], float, float]:
+    """A swivel chair on a star base; its seat 0.46 m square."""
     seat = 0.46
     parts = [
         cylinder(0.0, 0.0, 0.0, 0.24, 0.05, "metal_dark"),
@@ -63,6 +64,7 @@ def chair(rng: np.random.Generator, fabric: str) -> tuple[list[Local], float, fl
 
 
 def monitor(x: float, y: float, z0: float, yaw: float = 0.0) -> list[Local]:
+    """A flat screen on its stand at (x, y, z0) [m], facing +x turned by `yaw` [rad]."""
     return [
         box(x, y, z0, 0.18, 0.2, 0.02, "plastic_black", yaw),
         box(x, y, z0 + 0.02, 0.04, 0.05, 0.16, "plastic_black", yaw),
@@ -71,6 +73,8 @@ def monitor(x: float, y: float, z0: float, yaw: float = 0.0) -> list[Local]:
 
 
 def desk(rng: np.random.Generator, with_monitor: bool) -> tuple[list[Local], float, float]:
+    """A desk 1.2–1.8 m wide on metal legs, sometimes with a drawer pedestal, and a monitor
+    when asked."""
     w, d, h = rounded_size(rng, 1.2, 1.8), rounded_size(rng, 0.7, 0.85), 0.74
     top = pick(rng, ("wood_light", "wood_dark", "plastic_white"))
     parts = [
@@ -91,6 +95,7 @@ def desk(rng: np.random.Generator, with_monitor: bool) -> tuple[list[Local], flo
 
 
 def cabinet(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A closed cabinet 1.0–2.0 m high with a handle every 0.4 m."""
     w, d, h = rounded_size(rng, 0.8, 1.2), rounded_size(rng, 0.4, 0.5), rounded_size(rng, 1.0, 2.0)
     mat = pick(rng, ("metal", "metal_dark", "wood_light", "plastic_white"))
     parts = [box(0.0, 0.0, 0.0, d, w, h, mat)]
@@ -132,6 +137,7 @@ def shelf_unit(rng: np.random.Generator, h: float) -> tuple[list[Local], float, 
 
 
 def lab_bench(rng: np.random.Generator, w: float) -> tuple[list[Local], float, float]:
+    """A laboratory bench `w` [m] long: cupboards under a worktop, a shelf of equipment above."""
     d, h = rounded_size(rng, 0.75, 0.9), 0.9
     top = pick(rng, ("plastic_black", "metal", "plastic_white"))
     parts = [
@@ -193,6 +199,7 @@ def lab_bench(rng: np.random.Generator, w: float) -> tuple[list[Local], float, f
 
 
 def instrument_shelf(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """An open metal rack of four shelves holding boxes of equipment."""
     w, d, h = rounded_size(rng, 1.0, 1.6), rounded_size(rng, 0.45, 0.6), rounded_size(rng, 1.8, 2.1)
     parts = [
         box(0.0, w / 2 - 0.02, 0.0, d, 0.04, h, "metal"),
@@ -211,6 +218,7 @@ def instrument_shelf(rng: np.random.Generator) -> tuple[list[Local], float, floa
 
 
 def fume_hood(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A fume hood: a cabinet base, a glazed sash and a hood on top."""
     w, d = rounded_size(rng, 1.2, 1.8), 0.85
     body = pick(rng, ("plastic_white", "metal"))
     return (
@@ -230,6 +238,7 @@ def fume_hood(rng: np.random.Generator) -> tuple[list[Local], float, float]:
 
 
 def counter(rng: np.random.Generator, w: float, washroom: bool) -> tuple[list[Local], float, float]:
+    """A counter `w` [m] long with tiles behind it and sinks (mirrors above for a washroom)."""
     d, h = 0.62, 0.9
     parts = [
         box(-0.02, 0.0, 0.0, d - 0.04, w, h - 0.04, pick(rng, ("wood_light", "plastic_white"))),
@@ -252,6 +261,7 @@ def counter(rng: np.random.Generator, w: float, washroom: bool) -> tuple[list[Lo
 
 
 def dispenser(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A water dispenser with its bottle on top."""
     body = pick(rng, ("plastic_white", "metal"))
     return (
         [
@@ -265,6 +275,7 @@ def dispenser(rng: np.random.Generator) -> tuple[list[Local], float, float]:
 
 
 def fridge(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A fridge 1.4–1.9 m high."""
     h = rounded_size(rng, 1.4, 1.9)
     return (
         [
@@ -277,11 +288,13 @@ def fridge(rng: np.random.Generator) -> tuple[list[Local], float, float]:
 
 
 def waste_bin(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A round waste bin."""
     r = rounded_size(rng, 0.14, 0.22, 0.01)
     return [cylinder(0.0, 0.0, 0.0, r, rounded_size(rng, 0.45, 0.75), "bin")], 2 * r, 2 * r
 
 
 def plant(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A potted plant: pot, stem and foliage."""
     r = rounded_size(rng, 0.18, 0.3, 0.01)
     h = rounded_size(rng, 0.9, 1.7)
     return (
@@ -296,6 +309,7 @@ def plant(rng: np.random.Generator) -> tuple[list[Local], float, float]:
 
 
 def bench(rng: np.random.Generator, backrest: bool) -> tuple[list[Local], float, float]:
+    """A bench 1.4–2.2 m long, with or without a backrest."""
     w, d = rounded_size(rng, 1.4, 2.2), 0.5
     mat = pick(rng, ("wood_light", "wood_dark", "fabric_red", "fabric_blue"))
     parts = [
@@ -309,6 +323,7 @@ def bench(rng: np.random.Generator, backrest: bool) -> tuple[list[Local], float,
 
 
 def pillar(rng: np.random.Generator, height: float) -> tuple[list[Local], float, float]:
+    """A round or square pillar `height` [m] high."""
     if rng.random() < 0.5:
         r = rounded_size(rng, 0.2, 0.32, 0.01)
         return [cylinder(0.0, 0.0, 0.0, r, height, "plastic_white")], 2 * r, 2 * r
@@ -317,6 +332,7 @@ def pillar(rng: np.random.Generator, height: float) -> tuple[list[Local], float,
 
 
 def reception(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A reception desk 2.2–3.4 m wide with a raised front and a monitor behind."""
     w, d = rounded_size(rng, 2.2, 3.4), 0.7
     wood = pick(rng, ("wood_light", "wood_dark"))
     parts = [
@@ -330,6 +346,7 @@ def reception(rng: np.random.Generator) -> tuple[list[Local], float, float]:
 
 
 def table(rng: np.random.Generator, w: float, d: float) -> tuple[list[Local], float, float]:
+    """A four-legged table `w` × `d` [m]."""
     h = 0.74
     top = pick(rng, ("wood_light", "wood_dark", "plastic_white"))
     parts = [box(0.0, 0.0, h - 0.03, d, w, 0.03, top)]
@@ -547,6 +564,7 @@ def washbasin(rng: np.random.Generator) -> tuple[list[Local], float, float]:
 
 
 def hand_dryer(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A wall-mounted hand dryer at hand height."""
     body = pick(rng, ("steel", "plastic_white"))
     return (
         [
@@ -560,6 +578,7 @@ def hand_dryer(rng: np.random.Generator) -> tuple[list[Local], float, float]:
 
 
 def towel_dispenser(rng: np.random.Generator) -> tuple[list[Local], float, float]:
+    """A wall-mounted paper-towel dispenser."""
     body = pick(rng, ("steel", "plastic_white", "plastic_black"))
     return (
         [

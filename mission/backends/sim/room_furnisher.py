@@ -57,6 +57,7 @@ class RoomFurnisher:
         group: str,
         check_flow: bool = True,
     ) -> bool:
+        """Place one piece at (x, y) [m] facing `yaw` [rad]; whether it was kept."""
         return self.p.try_place(pieces.to_world(piece[0], x, y, yaw, group), check_flow)
 
     def along_wall(
@@ -157,6 +158,8 @@ class RoomFurnisher:
         return True
 
     def wall_detail(self) -> None:
+        """Skirting, sockets, windows with radiators on outside walls, pictures, a switch and a
+        sign by each door, a fire extinguisher, and the ceiling lights."""
         rng = self.rng
         for side in self.sides:
             exterior = self.exterior(side)
@@ -192,6 +195,7 @@ class RoomFurnisher:
         self._ceiling_lights()
 
     def _window(self, side: Side, along_m: float, w: float) -> bool:
+        """A window `w` [m] wide at `along_m` [m] on `side`, a radiator below; whether it fits."""
         z0, h = 0.9, min(1.35, self.ceiling_m - 1.25)
         parts = [
             pieces.decor_box(0.0, z0, w, h, 0.01, "window"),
@@ -215,6 +219,7 @@ class RoomFurnisher:
         return True
 
     def _picture(self, side: Side, along_m: float, w: float) -> bool:
+        """A framed poster `w` [m] wide at `along_m` [m] on `side`; whether it fits."""
         rng = self.rng
         h = round(w * float(rng.uniform(0.7, 1.4)), 2)
         z0 = float(rng.uniform(1.15, 1.45))
@@ -274,6 +279,7 @@ class RoomFurnisher:
             return
 
     def _extinguisher(self, side: Side, along_m: float) -> bool:
+        """A fire extinguisher with its sign at `along_m` [m] on `side`; whether it fits."""
         parts = [
             pieces.cylinder(0.11, 0.0, 0.12, 0.08, 0.5, "red"),
             pieces.cylinder(0.11, 0.0, 0.62, 0.03, 0.08, "metal_dark"),
@@ -285,6 +291,7 @@ class RoomFurnisher:
         return self.p.is_free(prims, 0.1) and self.p.try_place(prims)
 
     def _ceiling_lights(self) -> None:
+        """Light panels on a regular grid under the ceiling."""
         x0, y0, x1, y1 = self.rect
         pitch = 2.4 if self.ceiling_m < 3.2 else 3.6
         nx, ny = max(int((x1 - x0) / pitch), 1), max(int((y1 - y0) / pitch), 1)
@@ -307,6 +314,7 @@ class RoomFurnisher:
     # -- categories ----------------------------------------------------------------------------
 
     def office(self) -> None:
+        """A board on the longest wall, then desks with chairs, filing cabinets and shelves."""
         rng = self.rng
         x0, y0, x1, y1 = self.rect
         area = (x1 - x0) * (y1 - y0)
@@ -364,6 +372,7 @@ class RoomFurnisher:
         self.along_wall(pieces.waste_bin, "bin", 1)
 
     def laboratory(self) -> None:
+        """Fume hoods and benches along the walls, an island bench in a wide room, stools, racks."""
         rng = self.rng
         x0, y0, x1, y1 = self.rect
         self.along_wall(pieces.fume_hood, "fume_hood", 1 if rng.random() < 0.7 else 2)
@@ -403,6 +412,7 @@ class RoomFurnisher:
         self.along_wall(pieces.waste_bin, "bin", 1)
 
     def seminar_room(self) -> None:
+        """A screen or whiteboard on the wall farthest from the doors, rows of seats facing it."""
         rng = self.rng
         x0, y0, x1, y1 = self.rect
 
@@ -478,6 +488,7 @@ class RoomFurnisher:
         self.along_wall(pieces.waste_bin, "bin", 1)
 
     def study_room(self) -> None:
+        """Carrels along the longest wall, full bookshelves along the others, tables with chairs."""
         rng = self.rng
         x0, y0, x1, y1 = self.rect
         wood = pieces.pick(rng, ("wood_light", "wood_dark"))
@@ -539,6 +550,7 @@ class RoomFurnisher:
                 tables -= 1
 
     def water_room(self) -> None:
+        """A washroom or a kitchenette, one of the two at random."""
         if self.rng.random() < 0.5:
             self.washroom()
         else:
@@ -566,6 +578,7 @@ class RoomFurnisher:
         return sorted(self.sides, key=lambda s: -door_dist(s))
 
     def washroom(self) -> None:
+        """Tiled walls, toilet stalls against the far wall, washbasins, a hand dryer, towels."""
         rng = self.rng
         self._tile_walls(pieces.rounded_size(rng, 1.3, 2.0))
         laminate = pieces.pick(rng, ("laminate_grey", "laminate_beige", "laminate_blue"))
@@ -618,6 +631,7 @@ class RoomFurnisher:
         )
 
     def kitchenette(self) -> None:
+        """A kitchen counter on a long wall, a fridge, a water dispenser, a table with chairs."""
         rng = self.rng
         longs = sorted(self.sides, key=lambda s: -s.length_m)
         placed = self.along_wall(
@@ -656,6 +670,7 @@ class RoomFurnisher:
             )
 
     def great_hall(self) -> None:
+        """A reception desk facing the door nearest the hall's centre, pillars, benches, plants."""
         rng = self.rng
         x0, y0, x1, y1 = self.rect
         # reception desk near the door nearest to the rectangle's centre
@@ -735,6 +750,8 @@ class RoomFurnisher:
             self.scatter(make, group, count, margin_m=0.5, tries=20 * count)
 
     def corridor(self) -> None:
+        """Notice boards and closed doors on the long walls; bins, benches and plants where it is
+        wide enough."""
         rng = self.rng
         x0, y0, x1, y1 = self.rect
         width = min(x1 - x0, y1 - y0)
