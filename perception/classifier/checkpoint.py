@@ -51,12 +51,14 @@ class ModelInfo:
                 "stores its head only, or its head and trained_blocks >= 1 blocks"
             )
         if self.ensemble_blocks and (
-            self.head_only or self.trained_blocks or self.input_mode != "views"
+            self.head_only
+            or self.trained_blocks
+            or self.input_mode not in ("views", "views_pooled")
         ):
             raise ClassifierError(
                 f"ensemble_blocks {list(self.ensemble_blocks)} with head_only {self.head_only}, "
                 f"trained_blocks {self.trained_blocks}, input {self.input_mode!r}: an ensemble "
-                "has views input and its members' blocks only"
+                "has views or views_pooled input and its members' blocks only"
             )
 
     @property
@@ -200,8 +202,9 @@ def _network_for(info: ModelInfo, path: Path) -> PlaceNet | PlaceEnsemble:
                 f"model file {str(path)!r} is an ensemble of {info.arch}; only "
                 "efficientnet_lite0 members can share a backbone"
             )
+        pooled = info.input_mode == "views_pooled"
         try:
-            return PlaceEnsemble(info.arch, len(info.classes), info.ensemble_blocks)
+            return PlaceEnsemble(info.arch, len(info.classes), info.ensemble_blocks, pooled)
         except ClassifierError as err:
             raise ClassifierError(f"model file {str(path)!r}: {err}") from err
     pooled = info.input_mode == "views_pooled"
@@ -218,7 +221,8 @@ def combine_checkpoints(paths: Sequence[str | Path]) -> tuple[PlaceEnsemble, Mod
     """One ensemble of two or more members from `train --train-blocks` checkpoints
     (efficientnet_lite0, `views` input) and ensembles of them, whose members join one by one
     (so a member can be added to the shipped model); each member keeps its trained blocks and
-    head, and the files are unchanged.
+    head, and the files are unchanged. A pooled ensemble's members join without its pooled
+    head (it was fitted to those members' features alone): the result has `views` input.
 
     Raises ClassifierError naming a file that cannot be a member, or one whose preprocessing
     differs from the first file's (load_checkpoint already insists on the same classes).
@@ -233,7 +237,10 @@ def combine_checkpoints(paths: Sequence[str | Path]) -> tuple[PlaceEnsemble, Mod
             found = list(zip(net.nets, net.member_blocks, strict=True))
         else:
             found = []
-        if not found or info.arch != "efficientnet_lite0" or info.input_mode != "views":
+        views = info.input_mode == "views" or (
+            isinstance(net, PlaceEnsemble) and info.input_mode == "views_pooled"
+        )
+        if not found or info.arch != "efficientnet_lite0" or not views:
             raise ClassifierError(
                 f"model file {str(path)!r} is not an efficientnet_lite0 views model with trained "
                 "blocks (train --train-blocks) or an ensemble of them; only those share a "

@@ -10,5 +10,6 @@ SHIPPED_MODEL_NAME = "place_classifier.safetensors"
 
 def shipped_model_path() -> Path:
     """Path of the shipped model: an ensemble of two EfficientNet-Lite0 models with their last
-    3 blocks trained, `views` input (README, "Place classifier", says how it was trained)."""
+    3 blocks trained and a head on their features pooled over a place's views, `views_pooled`
+    input (README, "Place classifier", says how it was trained)."""
     return Path(__file__).resolve().parent / "shipped" / SHIPPED_MODEL_NAME

@@ -3,18 +3,24 @@ that cannot be a member, or a bad --out, gives one line."""
 
 from __future__ import annotations
 
+import json
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
-from _place_set import tiny_model, tiny_place_set
+from _place_set import TINY_SOLVER, tiny_model, tiny_place_set
 
 from mission.cli import main
 from perception.categories import CATEGORIES
 from perception.classifier.backbones import ARCHITECTURES, PlaceNet
 from perception.classifier.checkpoint import ModelInfo, load_checkpoint, save_checkpoint
+from perception.classifier.classifier import PlaceClassifier
+from perception.classifier.dataset import load_manifest, read_rgb
 from perception.classifier.ensemble import PlaceEnsemble
+from perception.classifier.preprocess import to_batch
 
 
 def _top(path: Path, blocks: int, input_size: int = 224) -> Path:
@@ -83,3 +89,85 @@ def test_ensemble_bad_input_gives_one_line(
     assert rc != 0
     assert err[-1].startswith("semantic-explorer: error:") and expected in err[-1]
     assert not (tmp_path / "ens.safetensors").exists()
+
+
+def _tiny_solver(tmp_path: Path) -> Path:
+    solver = tmp_path / "pool_solver.yaml"
+    solver.write_text(TINY_SOLVER)
+    return solver
+
+
+def test_a_pooled_ensemble_fits_its_head_on_a_data_set_and_classifies(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a, b = _top(tmp_path / "a.safetensors", 1), _top(tmp_path / "b.safetensors", 4)
+    out, data = tmp_path / "pooled.safetensors", tiny_place_set()
+    args = ["ensemble", str(a), str(b), "--out", str(out), "--pooled-on", str(data)]
+    assert main([*args, "--solver", str(_tiny_solver(tmp_path))]) == 0
+    assert f"a pooled head fitted on 16 places of {data}" in capsys.readouterr().out
+    net, info = load_checkpoint(out)
+    assert isinstance(net, PlaceEnsemble) and net.pooled_head is not None
+    assert info.input_mode == "views_pooled" and info.ensemble_blocks == (1, 4)
+    for member, source in zip(net.nets, (a, b), strict=True):  # the members are unchanged
+        expected = load_checkpoint(source)[0].state_dict()
+        assert all(torch.equal(member.state_dict()[k], expected[k]) for k in expected)
+    # one place's 8 views in, one decision out: the head on both members' features, pooled
+    records = load_manifest(data)
+    batch = to_batch([read_rgb(p) for p in records[0].views], info.preprocessing, "view")
+    with torch.inference_mode():
+        features = torch.cat([m.backbone(batch) for m in net.nets], dim=1)
+        torch.testing.assert_close(net(batch), net.pooled_head(features[None]))
+    # the head learnt its training places (a random one names 1 in 8)
+    torch_model = PlaceClassifier(out)
+    right = sum(
+        torch_model.classify(views=[read_rgb(p) for p in r.views]).label == r.category
+        for r in records
+    )
+    assert right >= 14
+    views = [read_rgb(p) for p in records[3].views]
+    onnx = PlaceClassifier(out, runtime="onnx").classify(views=views).probabilities
+    np.testing.assert_allclose(torch_model.classify(views=views).probabilities, onnx, atol=1e-4)
+    assert main(["classify", str(records[0].views[0].parent), "--model", str(out)]) == 0
+
+
+def test_a_pooled_ensembles_members_join_another_without_its_head(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a, b, c = (_top(tmp_path / f"{n}.safetensors", k) for n, k in (("a", 1), ("b", 4), ("c", 2)))
+    pooled, three = tmp_path / "pooled.safetensors", tmp_path / "three.safetensors"
+    args = ["ensemble", str(a), str(b), "--out", str(pooled), "--pooled-on"]
+    assert main([*args, str(tiny_place_set()), "--solver", str(_tiny_solver(tmp_path))]) == 0
+    assert main(["ensemble", str(pooled), str(c), "--out", str(three)]) == 0
+    net, info = load_checkpoint(three)
+    assert isinstance(net, PlaceEnsemble) and net.pooled_head is None
+    assert info.input_mode == "views" and info.ensemble_blocks == (1, 4, 2)
+
+
+@pytest.mark.parametrize("problem", ["no data set", "a category missing", "a view missing"])
+def test_pooling_bad_input_gives_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], problem: str
+) -> None:
+    a, b = _top(tmp_path / "a.safetensors", 1), _top(tmp_path / "b.safetensors", 2)
+    models, data = [str(a), str(b)], tmp_path / "set"
+    solver = str(_tiny_solver(tmp_path))
+    if problem == "no data set":
+        expected = "has no manifest.jsonl"
+    else:
+        shutil.copytree(tiny_place_set(), data)
+        if problem == "a category missing":
+            lines = (data / "manifest.jsonl").read_text().splitlines()
+            kept = [line for line in lines if json.loads(line)["category"] != "office"]
+            (data / "manifest.jsonl").write_text("\n".join(kept) + "\n")
+            expected = "the pooling set has 0 places of office"
+        else:
+            view = load_manifest(data)[5].views[2]
+            view.unlink()
+            expected = view.name
+    out = tmp_path / "ens.safetensors"
+    rc = main(
+        ["ensemble", *models, "--out", str(out), "--pooled-on", str(data), "--solver", solver]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc != 0
+    assert err[-1].startswith("semantic-explorer: error:") and expected in err[-1]
+    assert not out.exists()

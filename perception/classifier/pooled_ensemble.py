@@ -1,0 +1,81 @@
+"""An ensemble's place-level head: the members' features of each view of a data set the
+members did not train on, pooled over each place's 8 views (mean and max) and fitted as one
+linear `PooledHead` (MVCNN-style view pooling, in place of averaging per-view decisions).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from perception.classifier.checkpoint import ModelInfo
+from perception.classifier.dataset import PlaceRecord, read_rgb
+from perception.classifier.ensemble import PlaceEnsemble
+from perception.classifier.feature_cache import fit_pooled_head
+from perception.classifier.preprocess import to_batch
+from perception.classifier.solver import SolverConfig
+from perception.classifier.training import Progress, TrainingCurves
+from perception.errors import ClassifierError
+from perception.views import N_VIEWS
+
+
+def ensemble_view_features(
+    ensemble: PlaceEnsemble,
+    info: ModelInfo,
+    records: Sequence[PlaceRecord],
+    progress: Progress | None = None,
+) -> np.ndarray:
+    """(P, 8, M · D) float32: every member's features of every view of every place.
+
+    Raises ClassifierError naming a place that does not have exactly 8 views."""
+    out = []
+    ensemble.eval()
+    with torch.inference_mode():
+        for k, record in enumerate(records):
+            if len(record.views) != N_VIEWS:
+                raise ClassifierError(
+                    f"place {record.place_id!r} has {len(record.views)} views; a pooled "
+                    f"ensemble pools {N_VIEWS}"
+                )
+            views = [read_rgb(p) for p in record.views]
+            batch = to_batch(views, info.preprocessing, f"place {record.place_id!r} view")
+            out.append(ensemble.member_features(batch).flatten(1).numpy())
+            if progress is not None:
+                progress(k + 1, len(records))
+    return np.stack(out).astype(np.float32)
+
+
+def pool_ensemble(
+    ensemble: PlaceEnsemble,
+    info: ModelInfo,
+    records: Sequence[PlaceRecord],
+    solver: SolverConfig,
+    rng: np.random.Generator,
+    progress: Progress | None = None,
+) -> tuple[PlaceEnsemble, ModelInfo, TrainingCurves]:
+    """The ensemble with a `PooledHead` fitted on `records` (`views_pooled` input): its
+    members unchanged, their own heads kept in the file but not used.
+
+    The places should be ones the members never saw (their features on training places are
+    more confident than on new ones). Raises ClassifierError for an ensemble that is already
+    pooled or for fewer than two places of some category."""
+    if ensemble.pooled_head is not None or info.input_mode != "views":
+        raise ClassifierError("the ensemble is pooled already; pool an ensemble of views models")
+    labels = np.array([r.label for r in records])
+    counts = np.bincount(labels, minlength=len(info.classes))
+    if counts.min() < 2:
+        short = info.classes[int(np.argmin(counts))]
+        raise ClassifierError(
+            f"the pooling set has {int(counts.min())} places of {short}; it needs 2 or more of "
+            "every category"
+        )
+    features = ensemble_view_features(ensemble, info, records, progress)
+    head, curves = fit_pooled_head(features[None], labels, solver, rng)
+    pooled = PlaceEnsemble(info.arch, len(info.classes), info.ensemble_blocks, pooled=True)
+    pooled.members.load_state_dict(ensemble.members.state_dict())
+    assert pooled.pooled_head is not None  # pooled=True made it
+    pooled.pooled_head.load_state_dict(head.state_dict())
+    return pooled.eval(), replace(info, input_mode="views_pooled"), curves
