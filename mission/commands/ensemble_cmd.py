@@ -21,7 +21,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     """Add the `ensemble` command."""
     e = subparsers.add_parser(
         "ensemble",
-        help="combine train --train-blocks models into one (mean of their log-probabilities)",
+        help="combine train --train-blocks models into one (mean of their log-probabilities, "
+        "or with --pooled-on a head on their view features pooled per place)",
         description="Writes OUT (safetensors) holding each member's trained blocks and head; "
         "the shared rest of the backbone runs once per view.",
     )

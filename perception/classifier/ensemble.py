@@ -7,7 +7,7 @@ blocks). The output is the mean of the members' per-view log-probabilities: thei
 of experts, which `views` fusion then multiplies over the 8 views. A pooled ensemble
 (`views_pooled`) instead concatenates the members' features of each view and pools them over
 the place's views into one `PooledHead` (MVCNN-style view pooling), fitted afterwards on a
-data set the members did not train on (`fit_pooled_ensemble`).
+data set the members did not train on (perception.classifier.pooled_ensemble).
 """
 
 from __future__ import annotations
@@ -58,7 +58,8 @@ class PlaceEnsemble(nn.Module):
         return [cast(PlaceNet, net) for net in self.members]
 
     def stored_prefixes(self) -> tuple[str, ...]:
-        """State-dict key prefixes of what the members trained (`members.<i>.` + theirs)."""
+        """State-dict key prefixes of what the members trained (`members.<i>.` + theirs) and
+        of the pooled head when there is one."""
         members = tuple(
             f"members.{i}.{p}"
             for i, (net, k) in enumerate(zip(self.nets, self.member_blocks, strict=True))
