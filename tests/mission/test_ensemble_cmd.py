@@ -130,9 +130,7 @@ def test_a_pooled_ensemble_fits_its_head_on_a_data_set_and_classifies(
     assert main(["classify", str(records[0].views[0].parent), "--model", str(out)]) == 0
 
 
-def test_a_pooled_ensembles_members_join_another_without_its_head(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_a_pooled_ensembles_members_join_another_without_its_head(tmp_path: Path) -> None:
     a, b, c = (_top(tmp_path / f"{n}.safetensors", k) for n, k in (("a", 1), ("b", 4), ("c", 2)))
     pooled, three = tmp_path / "pooled.safetensors", tmp_path / "three.safetensors"
     args = ["ensemble", str(a), str(b), "--out", str(pooled), "--pooled-on"]
