@@ -49,6 +49,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if Path(args.out).suffix != ".safetensors":
         raise ClassifierError(f"--out {args.out!r} must end in .safetensors")
+    if args.seed < 0:
+        raise ClassifierError(f"--seed {args.seed} must be >= 0")
     seen: dict[Path, str] = {}
     for model in args.models:
         real = Path(model).resolve()

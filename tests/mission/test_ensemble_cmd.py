@@ -141,15 +141,20 @@ def test_a_pooled_ensembles_members_join_another_without_its_head(tmp_path: Path
     assert info.input_mode == "views" and info.ensemble_blocks == (1, 4, 2)
 
 
-@pytest.mark.parametrize("problem", ["no data set", "a category missing", "a view missing"])
+@pytest.mark.parametrize(
+    "problem", ["no data set", "a category missing", "a view missing", "a negative seed"]
+)
 def test_pooling_bad_input_gives_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], problem: str
 ) -> None:
     a, b = _top(tmp_path / "a.safetensors", 1), _top(tmp_path / "b.safetensors", 2)
     models, data = [str(a), str(b)], tmp_path / "set"
     solver = str(_tiny_solver(tmp_path))
+    extra: list[str] = []
     if problem == "no data set":
         expected = "has no manifest.jsonl"
+    elif problem == "a negative seed":
+        extra, expected = ["--seed", "-1"], "--seed -1 must be >= 0"
     else:
         shutil.copytree(tiny_place_set(), data)
         if problem == "a category missing":
@@ -162,9 +167,8 @@ def test_pooling_bad_input_gives_one_line(
             view.unlink()
             expected = view.name
     out = tmp_path / "ens.safetensors"
-    rc = main(
-        ["ensemble", *models, "--out", str(out), "--pooled-on", str(data), "--solver", solver]
-    )
+    args = ["ensemble", *models, "--out", str(out), "--pooled-on", str(data), "--solver", solver]
+    rc = main([*args, *extra])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc != 0
     assert err[-1].startswith("semantic-explorer: error:") and expected in err[-1]
