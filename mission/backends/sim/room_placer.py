@@ -82,13 +82,7 @@ class RoomPlacer:
             if rows.size == 0:
                 self.placed += prims
                 return True
-            # clearance changes only near the new footprint
-            m = int(math.ceil(CLEARANCE_M / self.res)) + 2
-            r0, r1 = max(rows.min() - m, 0), min(rows.max() + m + 1, foot.shape[0])
-            c0, c1 = max(cols.min() - m, 0), min(cols.max() + m + 1, foot.shape[1])
-            local = ndimage.distance_transform_edt(~foot[r0:r1, c0:c1]) * self.res
-            clear = self.clear.copy()
-            clear[r0:r1, c0:c1] = np.minimum(clear[r0:r1, c0:c1], local)
+            clear = self._clearance_with(foot, rows, cols)
             if check_flow and not self.ok(clear):
                 return False
             self.blocked = self.blocked | foot
@@ -109,18 +103,24 @@ class RoomPlacer:
             return False
         rows, cols = np.nonzero(foot)
         if rows.size:
-            m = int(math.ceil(CLEARANCE_M / self.res)) + 2
-            r0, r1 = max(rows.min() - m, 0), min(rows.max() + m + 1, foot.shape[0])
-            c0, c1 = max(cols.min() - m, 0), min(cols.max() + m + 1, foot.shape[1])
-            local = ndimage.distance_transform_edt(~foot[r0:r1, c0:c1]) * self.res
-            clear = self.clear.copy()
-            clear[r0:r1, c0:c1] = np.minimum(clear[r0:r1, c0:c1], local)
+            clear = self._clearance_with(foot, rows, cols)
             if not self.ok(clear):
                 return False
             # not added to `blocked`: a piece standing in front of it may share those cells
             self.clear = clear
         self.placed += prims
         return True
+
+    def _clearance_with(self, foot: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """The clearance map [m] with footprint `foot` ((h, w) bool, its cells at `rows`,
+        `cols`) added; recomputed only near it, where alone it can change."""
+        m = int(math.ceil(CLEARANCE_M / self.res)) + 2
+        r0, r1 = max(rows.min() - m, 0), min(rows.max() + m + 1, foot.shape[0])
+        c0, c1 = max(cols.min() - m, 0), min(cols.max() + m + 1, foot.shape[1])
+        local = ndimage.distance_transform_edt(~foot[r0:r1, c0:c1]) * self.res
+        clear = self.clear.copy()
+        clear[r0:r1, c0:c1] = np.minimum(clear[r0:r1, c0:c1], local)
+        return clear
 
     def is_free(self, prims: list[Primitive], margin_m: float) -> bool:
         """Whether the boxes bounding `prims`, grown by `margin_m` [m] across the floor, touch
