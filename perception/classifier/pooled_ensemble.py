@@ -56,7 +56,7 @@ def pool_ensemble(
     rng: np.random.Generator,
     progress: Progress | None = None,
 ) -> tuple[PlaceEnsemble, ModelInfo, TrainingCurves]:
-    """The ensemble with a `PooledHead` fitted on `records` (`views_pooled` input): its
+    """The ensemble given a `PooledHead` fitted on `records` (`views_pooled` input): its
     members unchanged, their own heads kept in the file but not used.
 
     The places should be ones the members never saw (their features on training places are
@@ -74,8 +74,5 @@ def pool_ensemble(
         )
     features = ensemble_view_features(ensemble, info, records, progress)
     head, curves = fit_pooled_head(features[None], labels, solver, rng)
-    pooled = PlaceEnsemble(info.arch, len(info.classes), info.ensemble_blocks, pooled=True)
-    pooled.members.load_state_dict(ensemble.members.state_dict())
-    assert pooled.pooled_head is not None  # pooled=True made it
-    pooled.pooled_head.load_state_dict(head.state_dict())
-    return pooled.eval(), replace(info, input_mode="views_pooled"), curves
+    ensemble.pooled_head = head
+    return ensemble.eval(), replace(info, input_mode="views_pooled"), curves
