@@ -1,6 +1,8 @@
 """An ensemble's place-level head: the members' features of each view of a data set the
 members did not train on, pooled over each place's 8 views (mean and max) and fitted as one
-linear `PooledHead` (MVCNN-style view pooling, in place of averaging per-view decisions).
+linear `PooledHead` (MVCNN-style view pooling, in place of averaging per-view decisions), by
+logistic regression with its strength cross-validated over buildings
+(perception.classifier.pooled_logistic).
 """
 
 from __future__ import annotations
@@ -14,10 +16,9 @@ import torch
 from perception.classifier.checkpoint import ModelInfo
 from perception.classifier.dataset import PlaceRecord, read_rgb
 from perception.classifier.ensemble import PlaceEnsemble
-from perception.classifier.feature_cache import fit_pooled_head
+from perception.classifier.pooled_logistic import DEFAULT_CS, PooledFit, fit_pooled_logistic
 from perception.classifier.preprocess import to_batch
-from perception.classifier.solver import SolverConfig
-from perception.classifier.training import Progress, TrainingCurves
+from perception.classifier.training import Progress
 from perception.errors import ClassifierError
 from perception.views import N_VIEWS
 
@@ -52,12 +53,14 @@ def pool_ensemble(
     ensemble: PlaceEnsemble,
     info: ModelInfo,
     records: Sequence[PlaceRecord],
-    solver: SolverConfig,
-    rng: np.random.Generator,
+    cs: Sequence[float] = DEFAULT_CS,
+    rng: np.random.Generator | None = None,
     progress: Progress | None = None,
-) -> tuple[PlaceEnsemble, ModelInfo, TrainingCurves]:
-    """The ensemble given a `PooledHead` fitted on `records` (`views_pooled` input): its
-    members unchanged, their own heads kept in the file but not used.
+    fit_progress: Progress | None = None,
+) -> tuple[PlaceEnsemble, ModelInfo, PooledFit]:
+    """The ensemble given a `PooledHead` fitted on `records` (`views_pooled` input) with the
+    best of `cs` (`rng` deals the buildings into folds): its members unchanged, their own
+    heads kept in the file but not used. `progress` counts places, `fit_progress` fits.
 
     The places should be ones the members never saw (their features on training places are
     more confident than on new ones). Raises ClassifierError for an ensemble that is already
@@ -73,6 +76,7 @@ def pool_ensemble(
             "every category"
         )
     features = ensemble_view_features(ensemble, info, records, progress)
-    head, curves = fit_pooled_head(features[None], labels, solver, rng)
-    ensemble.pooled_head = head
-    return ensemble.eval(), replace(info, input_mode="views_pooled"), curves
+    buildings = [r.building for r in records]
+    fit = fit_pooled_logistic(features, labels, buildings, cs, rng, fit_progress)
+    ensemble.pooled_head = fit.head
+    return ensemble.eval(), replace(info, input_mode="views_pooled"), fit

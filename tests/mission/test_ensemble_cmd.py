@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from _place_set import TINY_SOLVER, tiny_model, tiny_place_set
+from _place_set import tiny_model, tiny_place_set
 
 from mission.cli import main
 from perception.categories import CATEGORIES
@@ -91,20 +91,17 @@ def test_ensemble_bad_input_gives_one_line(
     assert not (tmp_path / "ens.safetensors").exists()
 
 
-def _tiny_solver(tmp_path: Path) -> Path:
-    solver = tmp_path / "pool_solver.yaml"
-    solver.write_text(TINY_SOLVER)
-    return solver
-
-
 def test_a_pooled_ensemble_fits_its_head_on_a_data_set_and_classifies(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     a, b = _top(tmp_path / "a.safetensors", 1), _top(tmp_path / "b.safetensors", 4)
     out, data = tmp_path / "pooled.safetensors", tiny_place_set()
     args = ["ensemble", str(a), str(b), "--out", str(out), "--pooled-on", str(data)]
-    assert main([*args, "--solver", str(_tiny_solver(tmp_path))]) == 0
-    assert f"a pooled head fitted on 16 places of {data}" in capsys.readouterr().out
+    assert main(args) == 0
+    said = capsys.readouterr().out
+    assert f"a pooled head fitted on 16 places of {data}, C " in said
+    # the tiny set's 2 buildings are the 2 folds; every C of the default grid is reported
+    assert "held-out errors over 2 folds of buildings: 0.001: " in said and "0.1: " in said
     net, info = load_checkpoint(out)
     assert isinstance(net, PlaceEnsemble) and net.pooled_head is not None
     assert info.input_mode == "views_pooled" and info.ensemble_blocks == (1, 4)
@@ -134,27 +131,55 @@ def test_a_pooled_ensembles_members_join_another_without_its_head(tmp_path: Path
     a, b, c = (_top(tmp_path / f"{n}.safetensors", k) for n, k in (("a", 1), ("b", 4), ("c", 2)))
     pooled, three = tmp_path / "pooled.safetensors", tmp_path / "three.safetensors"
     args = ["ensemble", str(a), str(b), "--out", str(pooled), "--pooled-on"]
-    assert main([*args, str(tiny_place_set()), "--solver", str(_tiny_solver(tmp_path))]) == 0
+    assert main([*args, str(tiny_place_set()), "--pooled-c", "0.01"]) == 0
     assert main(["ensemble", str(pooled), str(c), "--out", str(three)]) == 0
     net, info = load_checkpoint(three)
     assert isinstance(net, PlaceEnsemble) and net.pooled_head is None
     assert info.input_mode == "views" and info.ensemble_blocks == (1, 4, 2)
 
 
+def test_pooling_on_two_sets_fits_on_their_places_together(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a, b = _top(tmp_path / "a.safetensors", 1), _top(tmp_path / "b.safetensors", 2)
+    first, second = tiny_place_set(), tmp_path / "again"
+    shutil.copytree(first, second)
+    out = tmp_path / "pooled.safetensors"
+    args = ["ensemble", str(a), str(b), "--out", str(out), "--pooled-c", "0.003"]
+    assert main([*args, "--pooled-on", str(first), "--pooled-on", str(second)]) == 0
+    assert f"fitted on 32 places of {first}, {second}, C 0.003\n" in capsys.readouterr().out
+    assert load_checkpoint(out)[1].input_mode == "views_pooled"
+
+
 @pytest.mark.parametrize(
-    "problem", ["no data set", "a category missing", "a view missing", "a negative seed"]
+    "problem",
+    [
+        "no data set",
+        "a category missing",
+        "a view missing",
+        "a negative seed",
+        "a set twice",
+        "a bad C",
+        "C without pooling",
+    ],
 )
 def test_pooling_bad_input_gives_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], problem: str
 ) -> None:
     a, b = _top(tmp_path / "a.safetensors", 1), _top(tmp_path / "b.safetensors", 2)
     models, data = [str(a), str(b)], tmp_path / "set"
-    solver = str(_tiny_solver(tmp_path))
+    pooling = ["--pooled-on", str(data)]
     extra: list[str] = []
     if problem == "no data set":
         expected = "has no manifest.jsonl"
     elif problem == "a negative seed":
         extra, expected = ["--seed", "-1"], "--seed -1 must be >= 0"
+    elif problem == "a set twice":
+        extra, expected = ["--pooled-on", f"{data}/."], "is given twice"
+    elif problem == "a bad C":
+        extra, expected = ["--pooled-c", "0.01,-1"], "--pooled-c '0.01,-1' must be positive"
+    elif problem == "C without pooling":
+        pooling, extra, expected = [], ["--pooled-c", "0.01"], "--pooled-c needs --pooled-on"
     else:
         shutil.copytree(tiny_place_set(), data)
         if problem == "a category missing":
@@ -167,8 +192,7 @@ def test_pooling_bad_input_gives_one_line(
             view.unlink()
             expected = view.name
     out = tmp_path / "ens.safetensors"
-    args = ["ensemble", *models, "--out", str(out), "--pooled-on", str(data), "--solver", solver]
-    rc = main([*args, *extra])
+    rc = main(["ensemble", *models, "--out", str(out), *pooling, *extra])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc != 0
     assert err[-1].startswith("semantic-explorer: error:") and expected in err[-1]

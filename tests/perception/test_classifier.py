@@ -374,16 +374,11 @@ def test_an_ensemble_refuses_unfit_members_and_bad_metadata(
 def test_pooling_refuses_an_ensemble_pooled_already(tmp_path: Path) -> None:
     from dataclasses import replace
 
-    import perception.classifier
     from perception.classifier.ensemble import PlaceEnsemble
     from perception.classifier.pooled_ensemble import pool_ensemble
-    from perception.classifier.solver import SolverConfig
 
     top = _top_model(tmp_path, "top.safetensors", 2, 1)
     _, info = combine_checkpoints([top, top])
     pooled = PlaceEnsemble(info.arch, len(CATEGORIES), info.ensemble_blocks, pooled=True)
-    solvers = Path(perception.classifier.__file__).parent / "solvers"
-    solver = SolverConfig.from_yaml(solvers / "head.yaml")
     with pytest.raises(ClassifierError, match="pooled already"):
-        info = replace(info, input_mode="views_pooled")
-        pool_ensemble(pooled, info, [], solver, np.random.default_rng(0))
+        pool_ensemble(pooled, replace(info, input_mode="views_pooled"), [])

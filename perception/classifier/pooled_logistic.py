@@ -1,0 +1,116 @@
+"""A `PooledHead` fitted as L2-regularised multinomial logistic regression to its optimum
+(scikit-learn's L-BFGS): one answer for given places, no learning-rate schedule and no seed to
+it. Its inverse regularisation strength C is chosen from a grid by cross-validation over
+buildings: each fold holds out whole buildings, as a new building is what the head will meet.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.linear_model import LogisticRegression
+
+from perception.categories import CATEGORIES
+from perception.classifier.backbones import PooledHead
+from perception.classifier.training import Progress
+from perception.errors import ClassifierError
+
+DEFAULT_CS = (0.001, 0.003, 0.01, 0.03, 0.1)
+"""The grid of C tried by default (C = 1 / the L2 weight, per place, on standardised features)."""
+
+MAX_FOLDS = 4
+MAX_ITER = 3000
+
+
+@dataclass(frozen=True)
+class PooledFit:
+    """A fitted head, the C it was fitted with, and the cross-validation behind that choice:
+    `cv_errors[C]` places misnamed when held out with their building (empty for one C)."""
+
+    head: PooledHead
+    c: float
+    cv_errors: dict[float, int]
+    folds: int
+
+
+def fit_pooled_logistic(
+    features: np.ndarray,
+    labels: np.ndarray,
+    buildings: Sequence[str],
+    cs: Sequence[float] = DEFAULT_CS,
+    rng: np.random.Generator | None = None,
+    progress: Progress | None = None,
+) -> PooledFit:
+    """A `PooledHead` on (P, V, D) features of P places labelled (P,) in `buildings` (P,).
+
+    With more than one C, buildings are dealt at random (`rng`) into min(4, buildings) folds;
+    the C with the fewest held-out errors wins (the smallest C of a tie, the most regularised),
+    and the head is refitted on all places with it. Raises ClassifierError for a C ≤ 0, for a
+    category without places, or for a grid on places of one building."""
+    p, v, d = features.shape
+    labels = np.asarray(labels)
+    groups = np.asarray(buildings)
+    if labels.shape != (p,) or groups.shape != (p,):
+        raise ClassifierError(f"{labels.shape} labels and {groups.shape} buildings for {p} places")
+    if not cs or any(not (np.isfinite(c) and c > 0) for c in cs):
+        raise ClassifierError(f"C values {list(cs)} must be positive numbers")
+    if np.bincount(labels, minlength=len(CATEGORIES)).min() == 0:
+        raise ClassifierError("every category needs places to fit a pooled head")
+    pooled = PooledHead.pool(torch.from_numpy(features.astype(np.float32))).numpy()
+    unique = np.unique(groups)
+    if len(cs) > 1 and len(unique) < 2:
+        raise ClassifierError(
+            f"choosing C by cross-validation needs places of 2 or more buildings, not "
+            f"{len(unique)}; give one C"
+        )
+    folds = min(MAX_FOLDS, len(unique)) if len(cs) > 1 else 0
+    fits, done = folds * len(cs) + 1, 0
+    cv_errors: dict[float, int] = {}
+    if folds:
+        dealt = (rng or np.random.default_rng(0)).permutation(unique)
+        fold_of = {b: k % folds for k, b in enumerate(dealt)}
+        fold = np.array([fold_of[b] for b in groups])
+        for c in cs:
+            cv_errors[c] = 0
+            for k in range(folds):
+                held = fold == k
+                clf, centre, scale = _fit(pooled[~held], labels[~held], c)
+                predicted = clf.predict((pooled[held] - centre) / scale)
+                cv_errors[c] += int((predicted != labels[held]).sum())
+                done += 1
+                if progress is not None:
+                    progress(done, fits)
+    best = min(cs, key=lambda c: (cv_errors.get(c, 0), c))
+    clf, centre, scale = _fit(pooled, labels, best)
+    if progress is not None:
+        progress(fits, fits)
+    head = PooledHead(d, len(CATEGORIES))
+    with torch.no_grad():
+        head.centre.copy_(torch.from_numpy(centre))
+        head.scale.copy_(torch.from_numpy(scale))
+        head.linear.weight.copy_(torch.from_numpy(clf.coef_.astype(np.float32)))
+        head.linear.bias.copy_(torch.from_numpy(clf.intercept_.astype(np.float32)))
+    return PooledFit(head.eval(), best, cv_errors, folds)
+
+
+def _fit(
+    pooled: np.ndarray, labels: np.ndarray, c: float
+) -> tuple[LogisticRegression, np.ndarray, np.ndarray]:
+    """Logistic regression on (N, 2D) pooled features standardised by their own mean and std
+    (returned with it). Raises ClassifierError where L-BFGS does not converge."""
+    centre = pooled.mean(axis=0)
+    scale = np.maximum(pooled.std(axis=0), 1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        try:
+            clf = LogisticRegression(C=c, max_iter=MAX_ITER).fit((pooled - centre) / scale, labels)
+        except ConvergenceWarning as exc:
+            raise ClassifierError(
+                f"the pooled head with C {c} did not converge in {MAX_ITER} iterations"
+            ) from exc
+    return clf, centre, scale
