@@ -52,7 +52,7 @@ def fit_pooled_logistic(
     the C with the fewest held-out errors wins (the smallest C of a tie, the most regularised),
     and the head is refitted on all places with it. Raises ClassifierError for a C ≤ 0, for a
     category without places, or for a grid on places of one building."""
-    p, v, d = features.shape
+    p, _, d = features.shape
     labels = np.asarray(labels)
     groups = np.asarray(buildings)
     if labels.shape != (p,) or groups.shape != (p,):
@@ -61,30 +61,17 @@ def fit_pooled_logistic(
         raise ClassifierError(f"C values {list(cs)} must be positive numbers")
     if np.bincount(labels, minlength=len(CATEGORIES)).min() == 0:
         raise ClassifierError("every category needs places to fit a pooled head")
-    pooled = PooledHead.pool(torch.from_numpy(features.astype(np.float32))).numpy()
-    unique = np.unique(groups)
-    if len(cs) > 1 and len(unique) < 2:
+    if len(cs) > 1 and len(np.unique(groups)) < 2:
         raise ClassifierError(
             f"choosing C by cross-validation needs places of 2 or more buildings, not "
-            f"{len(unique)}; give one C"
+            f"{len(np.unique(groups))}; give one C"
         )
-    folds = min(MAX_FOLDS, len(unique)) if len(cs) > 1 else 0
-    fits, done = folds * len(cs) + 1, 0
+    pooled = PooledHead.pool(torch.from_numpy(features.astype(np.float32))).numpy()
+    folds = min(MAX_FOLDS, len(np.unique(groups))) if len(cs) > 1 else 0
+    fits = folds * len(cs) + 1
     cv_errors: dict[float, int] = {}
     if folds:
-        dealt = (rng or np.random.default_rng(0)).permutation(unique)
-        fold_of = {b: k % folds for k, b in enumerate(dealt)}
-        fold = np.array([fold_of[b] for b in groups])
-        for c in cs:
-            cv_errors[c] = 0
-            for k in range(folds):
-                held = fold == k
-                clf, centre, scale = _fit(pooled[~held], labels[~held], c)
-                predicted = clf.predict((pooled[held] - centre) / scale)
-                cv_errors[c] += int((predicted != labels[held]).sum())
-                done += 1
-                if progress is not None:
-                    progress(done, fits)
+        cv_errors = _cross_validate(pooled, labels, groups, cs, folds, rng, progress, fits)
     best = min(cs, key=lambda c: (cv_errors.get(c, 0), c))
     clf, centre, scale = _fit(pooled, labels, best)
     if progress is not None:
@@ -96,6 +83,35 @@ def fit_pooled_logistic(
         head.linear.weight.copy_(torch.from_numpy(clf.coef_.astype(np.float32)))
         head.linear.bias.copy_(torch.from_numpy(clf.intercept_.astype(np.float32)))
     return PooledFit(head.eval(), best, cv_errors, folds)
+
+
+def _cross_validate(
+    pooled: np.ndarray,
+    labels: np.ndarray,
+    groups: np.ndarray,
+    cs: Sequence[float],
+    folds: int,
+    rng: np.random.Generator | None,
+    progress: Progress | None,
+    fits: int,
+) -> dict[float, int]:
+    """Held-out errors per C: the buildings dealt at random into `folds` folds, each fold's
+    places named by a regression fitted on the others'. `progress` counts fits out of `fits`."""
+    dealt = (rng or np.random.default_rng(0)).permutation(np.unique(groups))
+    fold_of = {b: k % folds for k, b in enumerate(dealt)}
+    fold = np.array([fold_of[b] for b in groups])
+    errors: dict[float, int] = {}
+    done = 0
+    for c in cs:
+        errors[c] = 0
+        for k in range(folds):
+            held = fold == k
+            clf, centre, scale = _fit(pooled[~held], labels[~held], c)
+            errors[c] += int((clf.predict((pooled[held] - centre) / scale) != labels[held]).sum())
+            done += 1
+            if progress is not None:
+                progress(done, fits)
+    return errors
 
 
 def _fit(
