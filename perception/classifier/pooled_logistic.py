@@ -21,7 +21,8 @@ from perception.classifier.training import Progress
 from perception.errors import ClassifierError
 
 DEFAULT_CS = (0.001, 0.003, 0.01, 0.03, 0.1)
-"""The grid of C tried by default (C = 1 / the L2 weight, per place, on standardised features)."""
+"""The grid of C tried by default (scikit-learn's C: the log-loss summed over the places is
+weighed C times against ½‖w‖², on standardised features)."""
 
 MAX_FOLDS = 4
 MAX_ITER = 3000
@@ -118,9 +119,15 @@ def _fit(
     pooled: np.ndarray, labels: np.ndarray, c: float
 ) -> tuple[LogisticRegression, np.ndarray, np.ndarray]:
     """Logistic regression on (N, 2D) pooled features standardised by their own mean and std
-    (returned with it). Raises ClassifierError where L-BFGS does not converge."""
+    (returned with it). Raises ClassifierError where L-BFGS does not converge or the places
+    are of one category (a fold of a small set can leave the others only that)."""
     centre = pooled.mean(axis=0)
     scale = np.maximum(pooled.std(axis=0), 1e-3)
+    if len(np.unique(labels)) < 2:
+        raise ClassifierError(
+            f"a pooled head cannot be fitted on places of one category ({len(labels)} places); "
+            "give more buildings or one C"
+        )
     with warnings.catch_warnings():
         warnings.simplefilter("error", ConvergenceWarning)
         try:

@@ -64,6 +64,7 @@ def test_c_is_the_one_with_fewest_held_out_errors_the_smallest_of_a_tie() -> Non
         ("a negative C", "must be positive numbers"),
         ("a category without places", "every category needs places"),
         ("labels short", "labels and"),
+        ("a fold of one category", "places of one category"),
     ],
 )
 def test_bad_input_gives_one_line(change: str, message: str) -> None:
@@ -75,6 +76,8 @@ def test_bad_input_gives_one_line(change: str, message: str) -> None:
         cs = (0.01, -1.0)
     elif change == "a category without places":
         labels = np.where(labels == 3, 2, labels)
+    elif change == "a fold of one category":  # building b1 holds every place but one corridor
+        buildings = ["b0"] + ["b1"] * (len(labels) - 1)
     else:
         labels = labels[:-1]
     with pytest.raises(ClassifierError, match=message):
