@@ -16,7 +16,12 @@ import torch
 from perception.classifier.checkpoint import ModelInfo
 from perception.classifier.dataset import PlaceRecord, read_rgb
 from perception.classifier.ensemble import PlaceEnsemble
-from perception.classifier.pooled_logistic import DEFAULT_CS, PooledFit, fit_pooled_logistic
+from perception.classifier.pooled_logistic import (
+    DEFAULT_CS,
+    PooledFit,
+    check_pooling_labels,
+    fit_pooled_logistic,
+)
 from perception.classifier.preprocess import to_batch
 from perception.classifier.training import Progress
 from perception.errors import ClassifierError
@@ -68,13 +73,7 @@ def pool_ensemble(
     if ensemble.pooled_head is not None or info.input_mode != "views":
         raise ClassifierError("the ensemble is pooled already; pool an ensemble of views models")
     labels = np.array([r.label for r in records])
-    counts = np.bincount(labels, minlength=len(info.classes))
-    if counts.min() < 2:
-        short = info.classes[int(np.argmin(counts))]
-        raise ClassifierError(
-            f"the pooling set has {int(counts.min())} places of {short}; it needs 2 or more of "
-            "every category"
-        )
+    check_pooling_labels(labels)  # before the features, the long part
     features = ensemble_view_features(ensemble, info, records, progress)
     buildings = [r.building for r in records]
     fit = fit_pooled_logistic(features, labels, buildings, cs, rng, fit_progress)

@@ -52,7 +52,7 @@ def fit_pooled_logistic(
     With more than one C, buildings are dealt at random (`rng`) into min(4, buildings) folds;
     the C with the fewest held-out errors wins (the smallest C of a tie, the most regularised),
     and the head is refitted on all places with it. Raises ClassifierError for a C ≤ 0, for a
-    category without places, or for a grid on places of one building."""
+    category with fewer than 2 places, or for a grid on places of one building."""
     p, _, d = features.shape
     labels = np.asarray(labels)
     groups = np.asarray(buildings)
@@ -60,15 +60,15 @@ def fit_pooled_logistic(
         raise ClassifierError(f"{labels.shape} labels and {groups.shape} buildings for {p} places")
     if not cs or any(not (np.isfinite(c) and c > 0) for c in cs):
         raise ClassifierError(f"C values {list(cs)} must be positive numbers")
-    if np.bincount(labels, minlength=len(CATEGORIES)).min() == 0:
-        raise ClassifierError("every category needs places to fit a pooled head")
-    if len(cs) > 1 and len(np.unique(groups)) < 2:
+    check_pooling_labels(labels)
+    n_buildings = len(np.unique(groups))
+    if len(cs) > 1 and n_buildings < 2:
         raise ClassifierError(
             f"choosing C by cross-validation needs places of 2 or more buildings, not "
-            f"{len(np.unique(groups))}; give one C"
+            f"{n_buildings}; give one C"
         )
     pooled = PooledHead.pool(torch.from_numpy(features.astype(np.float32))).numpy()
-    folds = min(MAX_FOLDS, len(np.unique(groups))) if len(cs) > 1 else 0
+    folds = min(MAX_FOLDS, n_buildings) if len(cs) > 1 else 0
     fits = folds * len(cs) + 1
     cv_errors: dict[float, int] = {}
     if folds:
@@ -84,6 +84,18 @@ def fit_pooled_logistic(
         head.linear.weight.copy_(torch.from_numpy(clf.coef_.astype(np.float32)))
         head.linear.bias.copy_(torch.from_numpy(clf.intercept_.astype(np.float32)))
     return PooledFit(head.eval(), best, cv_errors, folds)
+
+
+def check_pooling_labels(labels: np.ndarray) -> None:
+    """Raises ClassifierError naming a category with fewer than 2 of the (P,) labelled places
+    (a caller can check before it computes the places' features)."""
+    counts = np.bincount(np.asarray(labels), minlength=len(CATEGORIES))
+    if counts.min() < 2:
+        short = CATEGORIES[int(np.argmin(counts))]
+        raise ClassifierError(
+            f"the pooling set has {int(counts.min())} places of {short}; it needs 2 or more of "
+            "every category"
+        )
 
 
 def _cross_validate(

@@ -76,7 +76,7 @@ def test_whole_data_set_writes_summary(tmp_path: Path) -> None:
 
 def test_shipped_model_names_most_places_of_a_fresh_set(tmp_path: Path) -> None:
     """A set from seeds and buildings the shipped model never saw (its members were trained
-    on seed 1, its pooled head on seed 31)."""
+    on seed 1, its pooled head on seeds 31 and 32)."""
     data = tmp_path / "fresh"
     assert (
         main(

@@ -62,7 +62,7 @@ def test_c_is_the_one_with_fewest_held_out_errors_the_smallest_of_a_tie() -> Non
     [
         ("one building", "needs places of 2 or more buildings, not 1"),
         ("a negative C", "must be positive numbers"),
-        ("a category without places", "every category needs places"),
+        ("a category without places", "the pooling set has 0 places of laboratory"),
         ("labels short", "labels and"),
         ("a fold of one category", "places of one category"),
     ],
