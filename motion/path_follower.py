@@ -96,8 +96,11 @@ def follow_path(
     a nearer carrot cuts less of a corner; when none is clear the robot turns to face the
     nearest carrot, and the step is `blocked` once it faces it.
     suspect_xy: (S, 2) centres [m] of cells that may hide an obstacle (motion.safety's
-    `suspect_floor_near`): the carrots are first tried against them too, so the robot keeps
-    clear of them where the path lets it; they never block it.
+    `suspect_floor_near`, `unseen_near`): the carrots are first tried against them too, so
+    the robot keeps clear of them where the path lets it; they never block it. A carrot is
+    judged against them by the straight line to it, whatever the heading: judged by the
+    command's own arc, a carrot off to one side passes (turning on the spot clears anything)
+    until the robot has turned, then fails, and the robot turns back and forth for good.
     """
     path = _check_path(path_xy)
     here = np.array([pose.x_m, pose.y_m])
@@ -112,20 +115,25 @@ def follow_path(
     lo = min(max(progress_m, 0.0), total)
     progress, offset = _project(path, cumulative, here, lo, lo + 2.0 * params.lookahead_m)
     remaining = offset + total - progress
-    checks: list[np.ndarray | None] = [obstacles_xy]
+    tries = []
+    for lookahead in (params.lookahead_m, params.lookahead_m / 2.0, params.lookahead_m / 4.0):
+        carrot_arc = min(progress + lookahead, total)
+        carrot = np.array([np.interp(carrot_arc, cumulative, path[:, k]) for k in (0, 1)])
+        command = _pursue(pose, carrot, remaining, params)
+        tries.append((carrot, command, float(np.linalg.norm(carrot - here))))
     if obstacles_xy is not None and suspect_xy is not None and len(suspect_xy):
-        checks.insert(0, np.concatenate([np.reshape(obstacles_xy, (-1, 2)), suspect_xy]))
-    for avoid in checks:
-        for lookahead in (params.lookahead_m, params.lookahead_m / 2.0, params.lookahead_m / 4.0):
-            carrot_arc = min(progress + lookahead, total)
-            carrot = np.array([np.interp(carrot_arc, cumulative, path[:, k]) for k in (0, 1)])
-            command = _pursue(pose, carrot, remaining, params)
-            reach = float(np.linalg.norm(carrot - here))
-            if avoid is None or arc_is_clear(pose, command, reach, avoid, safety):
+        avoid = np.concatenate([np.reshape(obstacles_xy, (-1, 2)), suspect_xy])
+        for carrot, command, reach in tries:
+            if _line_is_clear(pose, carrot, reach, avoid, safety) and arc_is_clear(
+                pose, command, reach, obstacles_xy, safety
+            ):
                 return FollowerOutput(command, False, remaining, progress)
+    for _carrot, command, reach in tries:
+        if obstacles_xy is None or arc_is_clear(pose, command, reach, obstacles_xy, safety):
+            return FollowerOutput(command, False, remaining, progress)
     # No arc is clear: turn on the spot to face the nearest carrot first (always safe for a
     # disc), and call it blocked only when already facing it.
-    heading_error = _heading_error(pose, carrot)
+    heading_error = _heading_error(pose, tries[-1][0])
     if abs(heading_error) > ALIGN_BEFORE_BLOCKED_RAD:
         turn = VelocityCommand(0.0, math.copysign(params.max_angular_radps, heading_error))
         return FollowerOutput(turn, False, remaining, progress)
@@ -134,6 +142,20 @@ def follow_path(
 
 ALIGN_BEFORE_BLOCKED_RAD = 0.2
 """Heading error [rad] to the nearest carrot above which a blocked robot turns to face it."""
+
+
+def _line_is_clear(
+    pose: Pose2D,
+    carrot: np.ndarray,
+    reach_m: float,
+    avoid_xy: np.ndarray,
+    safety: SafetyParams | None,
+) -> bool:
+    """Whether the straight line from the robot to the carrot [m, map frame] keeps clear of
+    `avoid_xy` (motion.safety.arc_is_clear): a property of the carrot, not of the heading, so
+    that turning on the spot cannot change which carrot is preferred."""
+    facing = Pose2D(pose.x_m, pose.y_m, pose.yaw_rad + _heading_error(pose, carrot))
+    return arc_is_clear(facing, VelocityCommand(1.0, 0.0), reach_m, avoid_xy, safety)
 
 
 def _heading_error(pose: Pose2D, carrot: np.ndarray) -> float:

@@ -12,7 +12,8 @@ from motion.errors import MotionError
 @dataclass(frozen=True)
 class StuckParams:
     """The robot is stuck when, over the last `window_s` seconds of commanded motion, it moved
-    less than `min_translation_m` and turned less than `min_rotation_rad`."""
+    less than `min_translation_m` and turned less than `min_rotation_rad` net: turning back
+    and forth on the spot (a follower torn between two carrots) is no progress."""
 
     window_s: float = 6.0
     min_translation_m: float = 0.08
@@ -54,8 +55,8 @@ class StuckDetector:
         if t1 - t0 < self.params.window_s:
             return False
         moved = max(first.distance_to(p) for _, p in self._history)
-        turned = 0.0
         poses = [p for _, p in self._history]
-        for a, b in zip(poses, poses[1:], strict=False):
-            turned += abs(wrap_angle(b.yaw_rad - a.yaw_rad))
+        turned = abs(
+            sum(wrap_angle(b.yaw_rad - a.yaw_rad) for a, b in zip(poses, poses[1:], strict=False))
+        )
         return moved < self.params.min_translation_m and turned < self.params.min_rotation_rad

@@ -121,3 +121,24 @@ def test_a_path_planned_from_inside_the_inflated_zone_is_driven_out_of_it() -> N
     assert closest >= SafetyParams().contact_m
     # Without the escape cell (the path as planned before), straight on: no clear way ahead.
     assert _follow_safely(np.delete(path, 1, axis=0), start, wall)[1]
+
+
+def test_unseen_cells_behind_a_turning_robot_do_not_make_it_turn_back_and_forth() -> None:
+    """office:1 seed 0 (session 29): at the start, facing the cells behind it that the camera
+    had not yet seen, the robot turned left for the full carrot (turning on the spot clears
+    anything) and right for the quarter carrot (the arcs towards the others came near the
+    unseen cells) for the whole mission. Judged by the line to each carrot, the choice holds
+    while it turns, and it drives off along the path."""
+    pose = Pose2D(0.0, 0.0, -1.09)
+    path = np.array([[0.0, 0.04], [-0.05, -0.12], [0.0, -0.16], [1.74, -0.16]])
+    block = [(x, y) for x in np.arange(-0.2, 0.11, 0.05) for y in np.arange(0.14, 0.69, 0.05)]
+    row = [(x, 0.69) for x in np.arange(-0.7, 0.71, 0.05)]
+    unseen = np.array(block + row)
+    none = np.zeros((0, 2))
+    params, progress, start = FollowerParams(), 0.0, pose
+    for _ in range(50):  # 10 s at the mission's tick
+        out = follow_path(pose, path, progress, params, none, None, unseen)
+        assert not out.blocked
+        progress = out.progress_m
+        pose = _advance(pose, out.command.linear_mps, out.command.angular_radps, TICK_S)
+    assert np.hypot(pose.x_m - start.x_m, pose.y_m - start.y_m) > 1.0

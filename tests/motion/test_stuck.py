@@ -28,6 +28,18 @@ def test_moving_or_turning_is_not_stuck() -> None:
     assert not turner.is_stuck()
 
 
+def test_turning_back_and_forth_on_the_spot_is_stuck() -> None:
+    # office:1 seed 0 before session 29: yaw between -1.43 and -0.98 rad, period 1.6 s.
+    det = StuckDetector(StuckParams(window_s=6.0))
+    stuck = []
+    for i in range(100):
+        phase = (i % 8) / 8.0
+        yaw = -1.43 + 0.45 * (2.0 * phase if phase < 0.5 else 2.0 - 2.0 * phase)
+        det.update(i * 0.2, Pose2D(1.0, 1.0, yaw))
+        stuck.append(det.is_stuck())
+    assert not any(stuck[:30]) and stuck[-1]
+
+
 def test_reset_forgets_history() -> None:
     det = StuckDetector(StuckParams(window_s=1.0))
     for i in range(30):
