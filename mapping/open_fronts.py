@@ -41,6 +41,10 @@ class OpenFrontParams:
     passage_m: and a passage runs along it: the row this far in front of it is free from this
     far beyond one jamb to this far beyond the other. A gap between two pieces of furniture
     inside a room has furniture beside it there.
+    far_m: ... and no corridor runs on from it: most of its columns meet a wall or unseen
+    space within this distance. The end of a corridor past two facing doors has an alcove's
+    shape, the corridor itself its open side (Freiburg52's and Freiburg79's); a cubicle faces
+    the aisle's other side or the corridor's wall 1.5–3 m away.
     depth_m / side_m: the alcove on the other side is closed within a box this deep and this
     much wider than the gap on each side; a corridor or a room that goes on is no alcove.
     min_depth_m: and at least this deep; the strip behind a row of pillars is no alcove.
@@ -51,6 +55,7 @@ class OpenFrontParams:
     max_gap_m: float = 2.8
     open_m: float = 1.0
     passage_m: float = 0.5
+    far_m: float = 4.0
     depth_m: float = 3.5
     side_m: float = 1.0
     min_depth_m: float = 1.0
@@ -61,6 +66,10 @@ class OpenFrontParams:
         for name in ("open_m", "passage_m", "side_m"):
             if not getattr(self, name) > 0.0:
                 raise MappingError(f"{name} {getattr(self, name)} must be > 0")
+        if not self.far_m > max(self.open_m, self.passage_m):
+            raise MappingError(
+                f"far_m {self.far_m} must be > open_m {self.open_m} and passage_m {self.passage_m}"
+            )
         if not 0.0 < self.min_depth_m < self.depth_m:
             raise MappingError(
                 f"min_depth_m {self.min_depth_m} must be in (0, depth_m {self.depth_m})"
@@ -76,11 +85,13 @@ def open_fronts(
 
     A front lies on one row (or column) between two occupied jambs `min_gap_m`..`max_gap_m`
     apart, with its own cells free (`FREE_SHARE`; none occupied). On its open side both jambs
-    end (no occupied cell in the two rows beyond either, one cell to each side), its columns
-    stay free for `open_m`, and a passage runs along it (`passage_m`). On the other side lies
-    an alcove: the free cells entered through the gap, flooded within `depth_m` and `side_m`
-    beyond the jambs, stay inside that box, meet the row behind the front only within the
-    gap, and reach at least `min_depth_m` deep.
+    end (no occupied cell in the second and third rows beyond either, one cell to each side:
+    a wall's tip in the grid is ragged by a cell, so a front may also be found one row inside
+    the tips), its columns stay free for `open_m`, a passage runs along it (`passage_m`) and
+    no corridor runs on from it (`far_m`).
+    On the other side lies an alcove: the free cells entered through the gap, flooded within
+    `depth_m` and `side_m` beyond the jambs, stay inside that box, meet the row behind the
+    front only within the gap, and reach at least `min_depth_m` deep.
     """
     free = np.asarray(free, dtype=bool)
     occupied = np.asarray(occupied, dtype=bool)
@@ -146,6 +157,7 @@ def _row_fronts(
         cells(p.max_gap_m),
         cells(p.open_m),
         cells(p.passage_m),
+        cells(p.far_m),
     )
     n_depth, n_side, n_min_depth = cells(p.depth_m), cells(p.side_m), cells(p.min_depth_m)
     for r, c1, c2, side in candidates:
@@ -156,14 +168,21 @@ def _row_fronts(
 
 @numba.njit(cache=True, nogil=True)
 def _front_candidates(
-    free: np.ndarray, occupied: np.ndarray, gap_lo: int, gap_hi: int, n_open: int, n_pass: int
+    free: np.ndarray,
+    occupied: np.ndarray,
+    gap_lo: int,
+    gap_hi: int,
+    n_open: int,
+    n_pass: int,
+    n_far: int,
 ) -> list[tuple[int, int, int, int]]:  # pragma: no cover - compiled
     """(row, c1, c2, side) of every gap of gap_lo..gap_hi cells between two occupied cells c1
     and c2 of a row, mostly free, that passes `open_fronts`' tests on its open side (-side):
-    both jambs end, its columns stay free for n_open rows, and a passage n_pass rows out runs
-    from n_pass beyond one jamb to n_pass beyond the other."""
+    both jambs end, its columns stay free for n_open rows, a passage n_pass rows out runs
+    from n_pass beyond one jamb to n_pass beyond the other, and most columns end within n_far
+    rows."""
     height, width = free.shape
-    reach = max(n_open, n_pass, 2)
+    reach = max(n_open, n_pass, 3)
     found = [(0, 0, 0, 0)]  # numba types an empty list from its first item
     found.pop()
     for r in range(1, height - 1):
@@ -178,7 +197,9 @@ def _front_candidates(
                     n_free += free[r, c]
                 if n_free / gap >= FREE_SHARE:
                     for side in (1, -1):
-                        if _open_side(free, occupied, r, c1, c2, -side, reach, n_open, n_pass):
+                        if _open_side(
+                            free, occupied, r, c1, c2, -side, reach, n_open, n_pass, n_far
+                        ):
                             found.append((r, c1, c2, side))
             c1 = c2
     return found
@@ -195,12 +216,13 @@ def _open_side(
     reach: int,
     n_open: int,
     n_pass: int,
+    n_far: int,
 ) -> bool:  # pragma: no cover - compiled
     """`_front_candidates`' tests on the side `out` (+1: larger rows) of row r's gap c1..c2."""
     height, width = free.shape
     if not 0 <= r + out * reach < height:
         return False
-    for k in (1, 2):  # both jambs end at this row
+    for k in (2, 3):  # both jambs end at this row (give or take a ragged cell)
         for jamb in (c1, c2):
             for c in range(max(jamb - 1, 0), min(jamb + 2, width)):
                 if occupied[r + out * k, c]:
@@ -220,7 +242,15 @@ def _open_side(
     n_free = 0
     for c in range(c1 - n_pass, c2 + n_pass + 1):
         n_free += free[r + out * n_pass, c]
-    return n_free / (c2 - c1 + 2 * n_pass + 1) >= PASSAGE_SHARE
+    if n_free / (c2 - c1 + 2 * n_pass + 1) < PASSAGE_SHARE:
+        return False
+    n_running_on = 0
+    for c in range(c1 + 1, c2):
+        k = 1
+        while k <= n_far and 0 <= r + out * k < height and free[r + out * k, c]:
+            k += 1
+        n_running_on += k > n_far
+    return n_running_on / (c2 - c1 - 1) < 0.5
 
 
 def _is_alcove(

@@ -41,13 +41,44 @@ def _fronts(free: np.ndarray, params: OpenFrontParams | None = None) -> np.ndarr
 
 @pytest.mark.parametrize("width_m", [1.6, 1.95, 2.6])
 def test_each_cubicle_front_is_found_on_the_row_of_the_partition_tips(width_m: float) -> None:
+    """On the tips' row, and on the row inside it (a jamb ends where the second and third
+    rows beyond it are clear, so that a tip ragged by a cell still ends)."""
     free = _cubicles(width_m)
     fronts = _fronts(free)
     rows, cols = np.nonzero(fronts)
-    assert set(rows.tolist()) == {FRONT_ROW}
+    assert set(rows.tolist()) == {FRONT_ROW, FRONT_ROW + 1}
     cells = round(width_m / RES)
     expected = {20 + k * (cells + 1) + 1 + j for k in range(4) for j in range(cells)}
     assert set(cols.tolist()) == expected
+    assert np.array_equal(fronts[FRONT_ROW], fronts[FRONT_ROW + 1])
+
+
+def test_a_jamb_whose_tip_is_ragged_by_a_cell_still_ends() -> None:
+    """lab_a seed 11: one occupied cell beyond the first partition's tip (a wall's edge in
+    the grid), and the second partition one cell longer than the others."""
+    free = _cubicles()
+    free[FRONT_ROW - 1, 20] = False
+    free[FRONT_ROW - 1, 60] = False
+    fronts = open_fronts(free, ~free, RES, OpenFrontParams())
+    assert fronts[FRONT_ROW, 21:60].all() and fronts[FRONT_ROW, 61:100].all()
+    free[FRONT_ROW - 10 : FRONT_ROW, 20] = False  # a partition going on 0.5 m: no front
+    fronts = open_fronts(free, ~free, RES, OpenFrontParams())
+    assert not fronts[:, 21:60].any() and fronts[FRONT_ROW, 61:100].all()
+
+
+def test_a_corridor_running_on_from_the_gap_is_no_front() -> None:
+    """The end of a corridor past two facing doors (Freiburg52's west end): a dead end 1.95 m
+    wide and 2 m deep between the walls that end at the doors, the doors' 0.9 m passage
+    across, and the corridor running on 4.6 m. Ended 3 m out by a wall, as an aisle is by
+    its other side, it is a front."""
+    front = 110
+    free = np.zeros((200, 120), dtype=bool)
+    free[front : front + 40, 40:79] = True  # the dead end
+    free[front - 18 : front, 1:119] = True  # the passage through the two doors
+    free[10 : front - 18, 40:79] = True  # the corridor running on
+    assert not open_fronts(free, ~free, RES, OpenFrontParams()).any()
+    free[10 : front - 60, :] = False
+    assert open_fronts(free, ~free, RES, OpenFrontParams())[front, 40:79].all()
 
 
 @pytest.mark.parametrize("width_m", [0.9, 1.2, 3.0])
@@ -198,6 +229,7 @@ def test_only_fronts_mostly_in_corridor_rooms_are_kept() -> None:
         ("min_gap_m", 3.0, "front width range"),
         ("passage_m", 0.0, "passage_m 0.0"),
         ("min_depth_m", 4.0, "min_depth_m 4.0"),
+        ("far_m", 0.8, "far_m 0.8"),
     ],
 )
 def test_bad_params_are_refused_naming_them(field: str, value: float, message: str) -> None:
