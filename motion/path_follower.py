@@ -97,10 +97,12 @@ def follow_path(
     nearest carrot, and the step is `blocked` once it faces it.
     suspect_xy: (S, 2) centres [m] of cells that may hide an obstacle (motion.safety's
     `suspect_floor_near`, `unseen_near`): the carrots are first tried against them too, so
-    the robot keeps clear of them where the path lets it; they never block it. A carrot is
-    judged against them by the straight line to it, whatever the heading: judged by the
-    command's own arc, a carrot off to one side passes (turning on the spot clears anything)
-    until the robot has turned, then fails, and the robot turns back and forth for good.
+    the robot keeps clear of them where the path lets it; they never block it. A carrot
+    passes when both the straight line to it and the command's arc keep clear of them; when
+    no carrot does but the line to one does, the robot turns on the spot towards the first
+    such carrot until its arc is clear. Judged by the arc alone, a carrot off to one side
+    passes (turning on the spot clears anything) until the robot has turned, then fails, and
+    the robot may turn back and forth between two carrots for good (office:1 seed 0).
     """
     path = _check_path(path_xy)
     here = np.array([pose.x_m, pose.y_m])
@@ -123,11 +125,13 @@ def follow_path(
         tries.append((carrot, command, float(np.linalg.norm(carrot - here))))
     if obstacles_xy is not None and suspect_xy is not None and len(suspect_xy):
         avoid = np.concatenate([np.reshape(obstacles_xy, (-1, 2)), suspect_xy])
-        for carrot, command, reach in tries:
-            if _line_is_clear(pose, carrot, reach, avoid, safety) and arc_is_clear(
-                pose, command, reach, obstacles_xy, safety
-            ):
+        lines = [_line_is_clear(pose, carrot, reach, avoid, safety) for carrot, _, reach in tries]
+        for (_carrot, command, reach), line in zip(tries, lines, strict=True):
+            if line and arc_is_clear(pose, command, reach, avoid, safety):
                 return FollowerOutput(command, False, remaining, progress)
+        if any(lines):  # the way to that carrot is clear, the arc from this heading is not
+            carrot = tries[lines.index(True)][0]
+            return FollowerOutput(_turn_towards(pose, carrot, params), False, remaining, progress)
     for _carrot, command, reach in tries:
         if obstacles_xy is None or arc_is_clear(pose, command, reach, obstacles_xy, safety):
             return FollowerOutput(command, False, remaining, progress)
@@ -156,6 +160,15 @@ def _line_is_clear(
     that turning on the spot cannot change which carrot is preferred."""
     facing = Pose2D(pose.x_m, pose.y_m, pose.yaw_rad + _heading_error(pose, carrot))
     return arc_is_clear(facing, VelocityCommand(1.0, 0.0), reach_m, avoid_xy, safety)
+
+
+def _turn_towards(pose: Pose2D, carrot: np.ndarray, params: FollowerParams) -> VelocityCommand:
+    """On the spot towards the carrot, slowing as the heading error [rad] closes (2 rad/s a
+    radian, within max_angular_radps), so that the robot settles facing it."""
+    omega = 2.0 * _heading_error(pose, carrot)
+    return VelocityCommand(
+        0.0, float(np.clip(omega, -params.max_angular_radps, params.max_angular_radps))
+    )
 
 
 def _heading_error(pose: Pose2D, carrot: np.ndarray) -> float:
