@@ -142,3 +142,25 @@ def test_unseen_cells_behind_a_turning_robot_do_not_make_it_turn_back_and_forth(
         progress = out.progress_m
         pose = _advance(pose, out.command.linear_mps, out.command.angular_radps, TICK_S)
     assert np.hypot(pose.x_m - start.x_m, pose.y_m - start.y_m) > 1.0
+
+
+def test_when_only_the_line_to_a_carrot_is_clear_the_robot_turns_towards_it_first() -> None:
+    """Suspect cells in a row 0.26 m beside a straight path: from a heading 0.69 rad off,
+    every carrot's arc bulges towards them, the line to the carrot does not. The robot turns
+    on the spot (where without them it would drive the arc), then drives along the path
+    keeping its clearance from them."""
+    path = np.array([[0.0, 0.0], [2.0, 0.0]])
+    suspect = np.array([[x, 0.26] for x in np.arange(-0.3, 2.3, 0.02)])
+    none, params = np.zeros((0, 2)), FollowerParams()
+    pose = Pose2D(0.0, 0.0, 0.69)
+    assert follow_path(pose, path, 0.0, params, none).command.linear_mps > 0.0
+    first = follow_path(pose, path, 0.0, params, none, None, suspect).command
+    assert first.linear_mps == 0.0 and first.angular_radps < 0.0
+    progress, closest = 0.0, math.inf
+    for _ in range(25):  # 5 s at the mission's tick
+        out = follow_path(pose, path, progress, params, none, None, suspect)
+        progress = out.progress_m
+        pose = _advance(pose, out.command.linear_mps, out.command.angular_radps, TICK_S)
+        closest = min(closest, float(np.hypot(*(suspect - (pose.x_m, pose.y_m)).T).min()))
+    assert pose.x_m > 1.0
+    assert closest >= SafetyParams().clearance_m - 0.01
