@@ -27,6 +27,9 @@ OPEN_SHARE = 0.8
 """Least share of a front's columns that stay free for `open_m` on the open side."""
 PASSAGE_SHARE = 0.9
 """Least share of free cells on the passage row in front of it."""
+RUNNING_ON_SHARE = 0.5
+"""Share of a front's columns free for `far_m` on the open side from which a corridor runs on
+from it."""
 
 
 @dataclass(frozen=True)
@@ -182,7 +185,7 @@ def _front_candidates(
     from n_pass beyond one jamb to n_pass beyond the other, and most columns end within n_far
     rows."""
     height, width = free.shape
-    reach = max(n_open, n_pass, 3)
+    reach = max(n_open, n_pass, 3)  # the jamb test looks at the third row out
     found = [(0, 0, 0, 0)]  # numba types an empty list from its first item
     found.pop()
     for r in range(1, height - 1):
@@ -250,7 +253,7 @@ def _open_side(
         while k <= n_far and 0 <= r + out * k < height and free[r + out * k, c]:
             k += 1
         n_running_on += k > n_far
-    return n_running_on / (c2 - c1 - 1) < 0.5
+    return n_running_on / (c2 - c1 - 1) < RUNNING_ON_SHARE
 
 
 def _is_alcove(

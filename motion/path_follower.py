@@ -125,13 +125,15 @@ def follow_path(
         tries.append((carrot, command, float(np.linalg.norm(carrot - here))))
     if obstacles_xy is not None and suspect_xy is not None and len(suspect_xy):
         avoid = np.concatenate([np.reshape(obstacles_xy, (-1, 2)), suspect_xy])
-        lines = [_line_is_clear(pose, carrot, reach, avoid, safety) for carrot, _, reach in tries]
-        for (_carrot, command, reach), line in zip(tries, lines, strict=True):
-            if line and arc_is_clear(pose, command, reach, avoid, safety):
+        turn_to = None  # the first carrot whose line is clear when its arc is not
+        for carrot, command, reach in tries:
+            if not _line_is_clear(pose, carrot, reach, avoid, safety):
+                continue
+            if arc_is_clear(pose, command, reach, avoid, safety):
                 return FollowerOutput(command, False, remaining, progress)
-        if any(lines):  # the way to that carrot is clear, the arc from this heading is not
-            carrot = tries[lines.index(True)][0]
-            return FollowerOutput(_turn_towards(pose, carrot, params), False, remaining, progress)
+            turn_to = carrot if turn_to is None else turn_to
+        if turn_to is not None:
+            return FollowerOutput(_turn_towards(pose, turn_to, params), False, remaining, progress)
     for _carrot, command, reach in tries:
         if obstacles_xy is None or arc_is_clear(pose, command, reach, obstacles_xy, safety):
             return FollowerOutput(command, False, remaining, progress)

@@ -127,8 +127,9 @@ def test_unseen_cells_behind_a_turning_robot_do_not_make_it_turn_back_and_forth(
     """office:1 seed 0 (session 29): at the start, facing the cells behind it that the camera
     had not yet seen, the robot turned left for the full carrot (turning on the spot clears
     anything) and right for the quarter carrot (the arcs towards the others came near the
-    unseen cells) for the whole mission. Judged by the line to each carrot, the choice holds
-    while it turns, and it drives off along the path."""
+    unseen cells) for the whole mission. With each carrot judged by the line to it as well
+    as its arc, and a turn towards the first whose line is clear, the choice holds while it
+    turns, and it drives off along the path."""
     pose = Pose2D(0.0, 0.0, -1.09)
     path = np.array([[0.0, 0.04], [-0.05, -0.12], [0.0, -0.16], [1.74, -0.16]])
     block = [(x, y) for x in np.arange(-0.2, 0.11, 0.05) for y in np.arange(0.14, 0.69, 0.05)]
