@@ -135,6 +135,24 @@ def cost_to_go(costmap: CostMap, start_xy_m: tuple[float, float]) -> np.ndarray:
     return _wavefront(cost, s, costmap.geometry.resolution_m, width).reshape(cost.shape)
 
 
+def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarray:
+    """Path costs [m] between every two of N traversable cells ((N, 2) int64 (row, col)):
+    (N, N) float64, symmetric, the costs the wavefront would find, +inf where a pair lies
+    farther apart than `cap_m` [m] (each search stops there) or is not connected."""
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    cost = np.ascontiguousarray(costmap.cost, dtype=np.float64)
+    if not bool(np.all(np.isfinite(cost[cells[:, 0], cells[:, 1]]))):
+        raise MappingError("costs_between needs traversable cells")
+    if cells.shape[0] == 0:
+        return np.zeros((0, 0))
+    cheapest = float(cost[np.isfinite(cost)].min())
+    if not cheapest > 0.0:
+        raise MappingError(f"cost map has a cell costing {cheapest}: every cost must be > 0")
+    width = 0.999 * costmap.geometry.resolution_m * cheapest  # as in cost_to_go
+    flat = cells[:, 0] * cost.shape[1] + cells[:, 1]
+    return _capped_between(cost, flat, costmap.geometry.resolution_m, width, float(cap_m))
+
+
 def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, int]:
     """The start cell, or the nearest traversable cell within START_ESCAPE_M when lethal."""
     if np.isfinite(costmap.cost[start]):
@@ -317,6 +335,85 @@ def _wavefront(
                 queued += 1
         k += 1
     return dist
+
+
+@numba.njit(cache=True, nogil=True)
+def _capped_between(
+    cost: np.ndarray, sources: np.ndarray, res: float, width: float, cap: float
+) -> np.ndarray:  # pragma: no cover - compiled
+    """(K, K) path costs between the K flat cells `sources`: from each, _wavefront's bucket
+    queue run until every later source is final or the buckets pass `cap` [m]; only the
+    cells a search touched are reset for the next."""
+    h, w = cost.shape
+    flat = cost.ravel()
+    n = h * w
+    k = sources.size
+    out = np.full((k, k), np.inf)
+    dist = np.full(n, np.inf)
+    closed = np.zeros(n, dtype=np.bool_)
+    index = np.full(n, -1, dtype=np.int64)
+    for j in range(k):
+        index[sources[j]] = j
+        out[j, j] = 0.0
+    improved = np.empty(8, dtype=np.int64)
+    max_move = 0.0
+    for i in range(n):
+        if flat[i] < np.inf and flat[i] > max_move:
+            max_move = flat[i]
+    max_move *= math.sqrt(2.0) * res
+    n_buckets = int(max_move / width) + 2
+    cap_b = 1024
+    buckets = np.empty((n_buckets, cap_b), dtype=np.int64)
+    sizes = np.zeros(n_buckets, dtype=np.int64)
+    touched = np.empty(1024, dtype=np.int64)
+    for i in range(k - 1):
+        start = sources[i]
+        left = k - 1 - i  # the later sources still to reach
+        sizes[:] = 0
+        dist[start] = 0.0
+        touched[0] = start
+        n_touched = 1
+        buckets[0, 0] = start
+        sizes[0] = 1
+        queued = 1
+        b_k = 0
+        while queued > 0 and left > 0 and b_k * width <= cap:
+            b = b_k % n_buckets
+            count = sizes[b]
+            sizes[b] = 0
+            queued -= count
+            for e in range(count):
+                cur = buckets[b, e]
+                if closed[cur]:
+                    continue
+                closed[cur] = True
+                j = index[cur]
+                if j > i and dist[cur] <= cap:
+                    out[i, j] = dist[cur]
+                    out[j, i] = dist[cur]
+                    left -= 1
+                for m in range(_relax(flat, w, cur, dist, closed, res, improved)):
+                    nb = improved[m]
+                    if n_touched == touched.size:
+                        more = np.empty(2 * touched.size, dtype=np.int64)
+                        more[:n_touched] = touched
+                        touched = more
+                    touched[n_touched] = nb
+                    n_touched += 1
+                    target = int(dist[nb] / width) % n_buckets
+                    if sizes[target] == cap_b:
+                        grown = np.empty((n_buckets, 2 * cap_b), dtype=np.int64)
+                        grown[:, :cap_b] = buckets
+                        buckets = grown
+                        cap_b *= 2
+                    buckets[target, sizes[target]] = nb
+                    sizes[target] += 1
+                    queued += 1
+            b_k += 1
+        for t in range(n_touched):
+            dist[touched[t]] = np.inf
+            closed[touched[t]] = False
+    return out
 
 
 @numba.njit(cache=True)

@@ -1,4 +1,5 @@
-"""A*: optimality against skimage's MCP, properties, shortcutting, errors, the wavefront."""
+"""A*: optimality against skimage's MCP, properties, shortcutting, errors, the wavefront, the
+costs between cells."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from skimage.graph import MCP_Geometric
 
-from mapping.astar import START_ESCAPE_M, cost_to_go, grid_astar, plan_path
+from mapping.astar import START_ESCAPE_M, cost_to_go, costs_between, grid_astar, plan_path
 from mapping.costmap import CostMap, CostmapParams, build_costmap
 from mapping.errors import MappingError, NoPathError
 from mapping.geometry import GridGeometry
@@ -199,3 +200,36 @@ def test_wavefront_refuses_a_cost_map_with_free_cells() -> None:
     cm = CostMap(geo, np.zeros((8, 8)), np.ones((8, 8)), CostmapParams())
     with pytest.raises(MappingError, match="costing 0.0"):
         cost_to_go(cm, (0.2, 0.2))
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000), lethal=st.floats(0.0, 0.3), cap=st.floats(0.2, 3.0))
+def test_costs_between_cells_are_the_heap_dijkstras_up_to_the_cap(
+    seed: int, lethal: float, cap: float
+) -> None:
+    rng = np.random.default_rng(seed)
+    cost = 1.0 + 4.0 * rng.random((30, 41)) ** 3
+    cost[rng.random(cost.shape) < lethal] = np.inf
+    free = np.argwhere(np.isfinite(cost))
+    assume(len(free) >= 2)
+    cells = free[rng.choice(len(free), min(6, len(free)), replace=False)]
+    cm = CostMap(GridGeometry(RES, 0.0, 0.0, 41, 30), cost, np.ones(cost.shape), CostmapParams())
+    between = costs_between(cm, cells, cap)
+    # Each pair is searched from its first cell (a sum taken the other way round can differ
+    # in its last bit): row i of the upper triangle is the heap Dijkstra from cell i.
+    exact = np.array(
+        [_heap_dijkstra(cost, (int(r), int(c)))[cells[:, 0], cells[:, 1]] for r, c in cells]
+    )
+    upper = np.triu(np.ones(exact.shape, dtype=bool), 1)
+    within = upper & (exact <= cap)
+    assert np.array_equal(between[within], exact[within])  # bit for bit
+    assert np.all(np.isinf(between[upper & ~within]))  # farther, or not connected
+    assert np.all(np.diag(between) == 0.0)
+    assert np.array_equal(between, between.T)
+
+
+def test_costs_between_refuses_a_lethal_cell() -> None:
+    occ, geo = _room()
+    cm = build_costmap(occ, np.zeros_like(occ), geo, CostmapParams())
+    with pytest.raises(MappingError, match="traversable"):
+        costs_between(cm, np.array([[10, 10], [0, 0]]), 5.0)
