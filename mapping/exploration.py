@@ -1,5 +1,6 @@
 """One exploration decision: from the occupancy grid and the robot's pose to the next goal
-and the path there (cost map → one wavefront → frontiers → scores → blacklist/hysteresis → A*).
+and the path there (cost map → one wavefront → frontiers → scores → the route term of the
+utility → blacklist/hysteresis → A*).
 
 Pure: the SelectFrontier and PlanPath behaviours call these and only move data around.
 """
@@ -14,6 +15,7 @@ import numpy as np
 from mapping.astar import PlannedPath, cost_to_go, plan_path
 from mapping.costmap import CostMap, CostmapParams, build_costmap, start_zone, trail_mask
 from mapping.errors import NoFrontierError, NoPathError
+from mapping.frontier_route import with_routes
 from mapping.frontiers import (
     Blacklist,
     FrontierParams,
@@ -97,7 +99,8 @@ def choose_goal(
     from inside, and would shut it in. So they are, too, when the robot has not left its
     start and every reachable frontier lies at a place already observed: it may stand in a
     corridor too narrow for its camera to see the walls beside it (costmap.start_zone). Such
-    a choice has `squeeze` set.
+    a choice has `squeeze` set. The utility strategy's scores then take the route term
+    (mapping.frontier_route) among the unvisited frontiers.
     Raises NoFrontierError when none is reachable or all reachable ones are blacklisted or
     visited (the message says which)."""
     masks = _Masks(
@@ -124,6 +127,8 @@ def choose_goal(
         raise NoFrontierError(
             f"no frontier left to explore ({len(scored)} scored, all at places already observed)"
         )
+    if params.strategy == "utility":
+        fresh = with_routes(fresh, costmap, blacklist, now_s, params.frontiers)
     chosen = select_goal(fresh, blacklist, now_s, current_goal_xy_m, params.hysteresis)
     return GoalChoice(chosen, fresh, costmap, squeeze)
 

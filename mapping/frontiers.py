@@ -47,6 +47,10 @@ class FrontierParams:
     min_gain_per_m [m² per m]: ... and asks this much more gain for every metre of path, so
     that a leftover of a few square metres across the building (the tail of a mission, where
     trips of 20–50 m each revealed 1.5–3 m² on office_a) is not worth the trip either.
+    route_lambda [m² per m]: exploration.choose_goal's utility also loses this much for every
+    metre of the tour through the other frontiers that would follow it (mapping.frontier_route);
+    0 leaves the greedy utility. route_cap_m [m]: the path costs between frontiers are
+    searched this far; farther pairs get a bound.
     """
 
     min_size_m: float = 0.75
@@ -58,10 +62,13 @@ class FrontierParams:
     min_unknown_area_m2: float = 1.0
     min_gain_m2: float = 1.5
     min_gain_per_m: float = 0.1
+    route_lambda: float = 0.25
+    route_cap_m: float = 25.0
 
     def __post_init__(self) -> None:
         names = ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda")
-        for name in (*names, "min_unknown_area_m2", "min_gain_m2", "min_gain_per_m"):
+        others = ("min_unknown_area_m2", "min_gain_m2", "min_gain_per_m", "route_lambda")
+        for name in (*names, *others, "route_cap_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"frontier parameter {name} {value} must be finite and ≥ 0")
