@@ -150,7 +150,8 @@ def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarr
         raise MappingError(f"cost map has a cell costing {cheapest}: every cost must be > 0")
     width = 0.999 * costmap.geometry.resolution_m * cheapest  # as in cost_to_go
     flat = cells[:, 0] * cost.shape[1] + cells[:, 1]
-    return _capped_between(cost, flat, costmap.geometry.resolution_m, width, float(cap_m))
+    res = costmap.geometry.resolution_m
+    return _capped_between(cost, flat, res, width, float(cap_m), res * cheapest)
 
 
 def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, int]:
@@ -339,11 +340,13 @@ def _wavefront(
 
 @numba.njit(cache=True, nogil=True)
 def _capped_between(
-    cost: np.ndarray, sources: np.ndarray, res: float, width: float, cap: float
+    cost: np.ndarray, sources: np.ndarray, res: float, width: float, cap: float, step: float
 ) -> np.ndarray:  # pragma: no cover - compiled
     """(K, K) path costs between the K flat cells `sources`: from each, _wavefront's bucket
-    queue run until every later source is final or the buckets pass `cap` [m]; only the
-    cells a search touched are reset for the next."""
+    queue run until every later source that may lie within `cap` [m] is final or the buckets
+    pass cap; only the cells a search touched are reset for the next. A source may lie
+    within cap unless its octile distance in cells × `step` (the cheapest move per cell [m])
+    exceeds cap: no path is shorter."""
     h, w = cost.shape
     flat = cost.ravel()
     n = h * w
@@ -366,9 +369,16 @@ def _capped_between(
     buckets = np.empty((n_buckets, cap_b), dtype=np.int64)
     sizes = np.zeros(n_buckets, dtype=np.int64)
     touched = np.empty(1024, dtype=np.int64)
+    possible = np.zeros(k, dtype=np.bool_)
     for i in range(k - 1):
         start = sources[i]
-        left = k - 1 - i  # the later sources still to reach
+        left = 0  # the later sources that may lie within the cap, still to reach
+        for j in range(i + 1, k):
+            dr = abs(sources[j] // w - start // w)
+            dc = abs(sources[j] % w - start % w)
+            octile = max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
+            possible[j] = octile * step * (1.0 - 1e-9) <= cap
+            left += possible[j]
         sizes[:] = 0
         dist[start] = 0.0
         touched[0] = start
@@ -391,7 +401,7 @@ def _capped_between(
                 if j > i and dist[cur] <= cap:
                     out[i, j] = dist[cur]
                     out[j, i] = dist[cur]
-                    left -= 1
+                    left -= possible[j]
                 for m in range(_relax(flat, w, cur, dist, closed, res, improved)):
                     nb = improved[m]
                     if n_touched == touched.size:
