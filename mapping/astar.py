@@ -126,13 +126,19 @@ def cost_to_go(costmap: CostMap, start_xy_m: tuple[float, float]) -> np.ndarray:
     start = _escape(costmap, start, where)
     cost = np.ascontiguousarray(costmap.cost, dtype=np.float64)
     s = start[0] * cost.shape[1] + start[1]
-    cheapest = float(cost[np.isfinite(cost)].min())  # the start cell is finite
+    res = costmap.geometry.resolution_m
+    width = 0.999 * res * _cheapest(cost)
+    return _wavefront(cost, s, res, width).reshape(cost.shape)
+
+
+def _cheapest(cost: np.ndarray) -> float:
+    """The cheapest finite cost per metre of a cost map (MappingError unless > 0). Every move
+    costs at least one cell of it: buckets a little narrower than that hold cells that cannot
+    improve one another (see _wavefront)."""
+    cheapest = float(cost[np.isfinite(cost)].min())
     if not cheapest > 0.0:
         raise MappingError(f"cost map has a cell costing {cheapest}: every cost must be > 0")
-    # Every move costs at least one cell of the cheapest cost: buckets a little narrower than
-    # that hold cells that cannot improve one another (see _wavefront).
-    width = 0.999 * costmap.geometry.resolution_m * cheapest
-    return _wavefront(cost, s, costmap.geometry.resolution_m, width).reshape(cost.shape)
+    return cheapest
 
 
 def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarray:
@@ -145,13 +151,10 @@ def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarr
         raise MappingError("costs_between needs traversable cells")
     if cells.shape[0] == 0:
         return np.zeros((0, 0))
-    cheapest = float(cost[np.isfinite(cost)].min())
-    if not cheapest > 0.0:
-        raise MappingError(f"cost map has a cell costing {cheapest}: every cost must be > 0")
-    width = 0.999 * costmap.geometry.resolution_m * cheapest  # as in cost_to_go
-    flat = cells[:, 0] * cost.shape[1] + cells[:, 1]
     res = costmap.geometry.resolution_m
-    return _capped_between(cost, flat, res, width, float(cap_m), res * cheapest)
+    cheapest = _cheapest(cost)
+    flat = cells[:, 0] * cost.shape[1] + cells[:, 1]
+    return _capped_between(cost, flat, res, 0.999 * res * cheapest, float(cap_m), res * cheapest)
 
 
 def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, int]:
@@ -286,6 +289,33 @@ def _search(
 
 
 @numba.njit(cache=True, nogil=True)
+def _bucket_count(flat: np.ndarray, res: float, width: float) -> int:  # pragma: no cover
+    """How many buckets of `width` [m] a ring needs: one move never reaches further ahead
+    than the dearest finite cell's diagonal step."""
+    max_move = 0.0
+    for i in range(flat.size):
+        if flat[i] < np.inf and flat[i] > max_move:
+            max_move = flat[i]
+    max_move *= math.sqrt(2.0) * res
+    return int(max_move / width) + 2
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _push(
+    buckets: np.ndarray, sizes: np.ndarray, target: int, cell: int
+) -> np.ndarray:  # pragma: no cover - compiled
+    """Put `cell` in bucket `target`; the buckets, twice as deep when that one was full."""
+    depth = buckets.shape[1]
+    if sizes[target] == depth:
+        grown = np.empty((buckets.shape[0], 2 * depth), dtype=np.int64)
+        grown[:, :depth] = buckets
+        buckets = grown
+    buckets[target, sizes[target]] = cell
+    sizes[target] += 1
+    return buckets
+
+
+@numba.njit(cache=True, nogil=True)
 def _wavefront(
     cost: np.ndarray, start: int, res: float, width: float
 ) -> np.ndarray:  # pragma: no cover - compiled
@@ -299,14 +329,8 @@ def _wavefront(
     dist = np.full(n, np.inf)
     closed = np.zeros(n, dtype=np.bool_)
     improved = np.empty(8, dtype=np.int64)
-    max_move = 0.0
-    for i in range(n):
-        if flat[i] < np.inf and flat[i] > max_move:
-            max_move = flat[i]
-    max_move *= math.sqrt(2.0) * res
-    n_buckets = int(max_move / width) + 2  # a move never reaches further ahead than this
-    cap = 1024
-    buckets = np.empty((n_buckets, cap), dtype=np.int64)
+    n_buckets = _bucket_count(flat, res, width)
+    buckets = np.empty((n_buckets, 1024), dtype=np.int64)
     sizes = np.zeros(n_buckets, dtype=np.int64)
     dist[start] = 0.0
     buckets[0, 0] = start
@@ -325,14 +349,7 @@ def _wavefront(
             closed[cur] = True
             for m in range(_relax(flat, w, cur, dist, closed, res, improved)):
                 nb = improved[m]
-                target = int(dist[nb] / width) % n_buckets
-                if sizes[target] == cap:
-                    grown = np.empty((n_buckets, 2 * cap), dtype=np.int64)
-                    grown[:, :cap] = buckets
-                    buckets = grown
-                    cap *= 2
-                buckets[target, sizes[target]] = nb
-                sizes[target] += 1
+                buckets = _push(buckets, sizes, int(dist[nb] / width) % n_buckets, nb)
                 queued += 1
         k += 1
     return dist
@@ -359,14 +376,8 @@ def _capped_between(
         index[sources[j]] = j
         out[j, j] = 0.0
     improved = np.empty(8, dtype=np.int64)
-    max_move = 0.0
-    for i in range(n):
-        if flat[i] < np.inf and flat[i] > max_move:
-            max_move = flat[i]
-    max_move *= math.sqrt(2.0) * res
-    n_buckets = int(max_move / width) + 2
-    cap_b = 1024
-    buckets = np.empty((n_buckets, cap_b), dtype=np.int64)
+    n_buckets = _bucket_count(flat, res, width)
+    buckets = np.empty((n_buckets, 1024), dtype=np.int64)
     sizes = np.zeros(n_buckets, dtype=np.int64)
     touched = np.empty(1024, dtype=np.int64)
     possible = np.zeros(k, dtype=np.bool_)
@@ -410,14 +421,7 @@ def _capped_between(
                         touched = more
                     touched[n_touched] = nb
                     n_touched += 1
-                    target = int(dist[nb] / width) % n_buckets
-                    if sizes[target] == cap_b:
-                        grown = np.empty((n_buckets, 2 * cap_b), dtype=np.int64)
-                        grown[:, :cap_b] = buckets
-                        buckets = grown
-                        cap_b *= 2
-                    buckets[target, sizes[target]] = nb
-                    sizes[target] += 1
+                    buckets = _push(buckets, sizes, int(dist[nb] / width) % n_buckets, nb)
                     queued += 1
             b_k += 1
         for t in range(n_touched):
