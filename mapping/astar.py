@@ -11,6 +11,8 @@ loops are compiled with numba; they are compiled on first call, not at import.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numba
@@ -154,7 +156,28 @@ def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarr
     res = costmap.geometry.resolution_m
     cheapest = _cheapest(cost)
     flat = cells[:, 0] * cost.shape[1] + cells[:, 1]
-    return _capped_between(cost, flat, res, 0.999 * res * cheapest, float(cap_m), res * cheapest)
+    width, step = 0.999 * res * cheapest, res * cheapest
+    # Every source but the last starts a search; the kernel releases the GIL, so the searches
+    # are shared out, interleaved, among threads (each pair is still searched from the
+    # source that comes first, so the costs do not depend on how many threads there are).
+    searches = np.arange(cells.shape[0] - 1, dtype=np.int64)
+    n_threads = max(1, min(_search_threads(), searches.size))
+    parts = [searches[t::n_threads] for t in range(n_threads)]
+    if n_threads == 1:
+        return _capped_between(cost, flat, parts[0], res, width, float(cap_m), step)
+    with ThreadPoolExecutor(n_threads) as pool:
+        rows = list(
+            pool.map(
+                lambda part: _capped_between(cost, flat, part, res, width, float(cap_m), step),
+                parts,
+            )
+        )
+    return np.minimum.reduce(rows)
+
+
+def _search_threads() -> int:
+    """How many threads costs_between's searches may use: the cores this process may run on."""
+    return len(os.sched_getaffinity(0))
 
 
 def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, int]:
@@ -357,13 +380,20 @@ def _wavefront(
 
 @numba.njit(cache=True, nogil=True)
 def _capped_between(
-    cost: np.ndarray, sources: np.ndarray, res: float, width: float, cap: float, step: float
+    cost: np.ndarray,
+    sources: np.ndarray,
+    searches: np.ndarray,
+    res: float,
+    width: float,
+    cap: float,
+    step: float,
 ) -> np.ndarray:  # pragma: no cover - compiled
-    """(K, K) path costs between the K flat cells `sources`: from each, _wavefront's bucket
-    queue run until every later source that may lie within `cap` [m] is final or the buckets
-    pass cap; only the cells a search touched are reset for the next. A source may lie
-    within cap unless its octile distance in cells × `step` (the cheapest move per cell [m])
-    exceeds cap: no path is shorter."""
+    """(K, K) path costs between the K flat cells `sources`, +inf but where found: from each
+    source i of `searches` (indices into sources), _wavefront's bucket queue run until every
+    later source that may lie within `cap` [m] is final or the buckets pass cap, filling
+    entries (i, j) and (j, i) for j > i; only the cells a search touched are reset for the
+    next. A source may lie within cap unless its octile distance in cells × `step` (the
+    cheapest move per cell [m]) exceeds cap: no path is shorter."""
     h, w = cost.shape
     flat = cost.ravel()
     n = h * w
@@ -381,7 +411,7 @@ def _capped_between(
     sizes = np.zeros(n_buckets, dtype=np.int64)
     touched = np.empty(1024, dtype=np.int64)
     possible = np.zeros(k, dtype=np.bool_)
-    for i in range(k - 1):
+    for i in searches:
         start = sources[i]
         left = 0  # the later sources that may lie within the cap, still to reach
         for j in range(i + 1, k):
