@@ -14,6 +14,7 @@ from motion.errors import MotionError
 from motion.path_follower import FollowerParams, follow_path
 from motion.safety import (
     SafetyParams,
+    _window,
     arc_is_clear,
     arc_poses,
     obstacles_near,
@@ -69,6 +70,23 @@ def test_obstacles_near_lists_occupied_cell_centres_in_the_window() -> None:
     near = obstacles_near(grid, 3.0, 2.0, 0.5)
     np.testing.assert_allclose(near, [[3.025, 2.025]])
     assert obstacles_near(grid, 30.0, 30.0, 0.5).shape == (0, 2)  # window outside the grid
+
+
+def test_the_window_holds_the_cells_world_to_cell_gives_for_its_corners() -> None:
+    geo = GridGeometry(0.05, -3.2, 1.7, 90, 70)
+    grid = OccupancyGrid(geo, np.zeros((70, 90), np.float32))
+    rng = np.random.default_rng(0)
+    windows = rng.uniform([-4.0, 1.0, 0.0], [2.0, 5.5, 1.0], size=(300, 3))  # x, y, half [m]
+    for x, y, half in windows:
+        (r0, c0), (r1, c1) = geo.world_to_cell([x - half, x + half], [y - half, y + half])
+        expected = np.zeros((70, 90), bool)
+        expected[max(r0, 0) : max(r1 + 1, 0), max(c0, 0) : max(c1 + 1, 0)] = True
+        box = _window(grid, x, y, half)
+        got = np.zeros_like(expected)
+        if box is not None:
+            got[box] = True
+        assert np.array_equal(got, expected)
+        assert (box is None) == (not expected.any())
 
 
 def test_unknown_cells_the_robot_has_driven_over_are_left_out() -> None:
