@@ -3,13 +3,15 @@
     python -m bench.mapping_plan [--quick]
 
 Prints Markdown tables: frontier detection vs a plain Python BFS in the style of explore_lite,
-A* vs skimage.graph.MCP_Geometric on the same cost map, room segmentation per shared plan.
+A* vs skimage.graph.MCP_Geometric on the same cost map, the route term's path costs between
+frontiers (threaded, one core, MCP_Geometric), room segmentation per shared plan.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+import warnings
 from collections import deque
 from collections.abc import Callable
 from pathlib import Path
@@ -20,7 +22,8 @@ import numpy as np
 from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
-from mapping.astar import grid_astar
+from mapping import astar
+from mapping.astar import costs_between, grid_astar
 from mapping.costmap import CostmapParams, build_costmap
 from mapping.frontiers import frontier_clusters
 from mapping.geometry import GridGeometry
@@ -171,6 +174,55 @@ def _grey(path: Path) -> np.ndarray:
     return np.asarray(img)
 
 
+def bench_costs_between(k_values: list[int]) -> list[str]:
+    """The route term's searches (astar.costs_between, 25 m cap) between K free cells of
+    office_a's plan, fully known, on all cores and on one, against K − 1 MCP_Geometric
+    searches from the same cells capped alike."""
+    free = _grey(PLANS / "office_a.png") > 250
+    geo = GridGeometry(RES, 0.0, 0.0, free.shape[1], free.shape[0])
+    cm = build_costmap(~free, np.zeros_like(free), geo, CostmapParams())
+    cells_all = np.argwhere(cm.traversable)
+    rng = np.random.default_rng(5)
+    cap = 25.0
+    rows = [
+        f"| K | all {astar._search_threads()} cores [ms] | one core [ms] | MCP_Geometric [ms] | "
+        "ratio to MCP | pairs within cap | largest diff to MCP |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    cores = astar._search_threads
+    for k in k_values:
+        cells = cells_all[rng.choice(len(cells_all), k, replace=False)]
+        costs_between(cm, cells, cap)  # compile
+        t_all, shared = _best_time(lambda c=cells: costs_between(cm, c, cap), 3)
+        astar._search_threads = lambda: 1
+        try:
+            t_one, alone = _best_time(lambda c=cells: costs_between(cm, c, cap), 3)
+        finally:
+            astar._search_threads = cores
+        if not np.array_equal(shared, alone):
+            raise SystemExit("costs_between gave other costs on one core")
+
+        def mcp(c: np.ndarray = cells) -> np.ndarray:
+            out = np.full((len(c), len(c)), np.inf)
+            for i in range(len(c) - 1):
+                m = MCP_Geometric(cm.cost, fully_connected=True)
+                with warnings.catch_warnings():  # deprecated in skimage 0.26, still its cap
+                    warnings.simplefilter("ignore", FutureWarning)
+                    cum, _ = m.find_costs([tuple(c[i])], max_cumulative_cost=cap / RES)
+                out[i, i + 1 :] = cum[c[i + 1 :, 0], c[i + 1 :, 1]] * RES
+            return out
+
+        t_m, peer = _best_time(mcp, 1)
+        upper = np.triu(np.ones((k, k), bool), 1)
+        within = upper & np.isfinite(shared) & (shared <= cap)
+        diff = np.abs(shared[within] - peer[within]) / peer[within]
+        rows.append(
+            f"| {k} | {t_all * 1e3:.0f} | {t_one * 1e3:.0f} | {t_m * 1e3:.0f} | "
+            f"{t_all / t_m:.2f} | {int(within.sum())} | {diff.max(initial=0.0):.2%} |"
+        )
+    return rows
+
+
 def bench_rooms() -> list[str]:
     rows = [
         "| plan | seconds | precision macro | recall macro | precision micro | recall micro |",
@@ -205,6 +257,7 @@ def main(argv: list[str] | None = None) -> None:
     for title, rows in (
         ("Frontier detection", bench_frontiers(sizes)),
         ("A* (1000x1000)", bench_astar(1000)),
+        ("Path costs between frontiers (office_a, 25 m cap)", bench_costs_between([8, 16, 24])),
         ("Room segmentation (ipa measure)", bench_rooms()),
     ):
         print(f"\n### {title}\n")
