@@ -31,7 +31,9 @@ from perception.errors import PerceptionError
 
 EXIT_OK = 0
 EXIT_ERROR = 1
-EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+"""Exit codes: done; a one-line error; stopped by Ctrl-C or SIGTERM (128 + SIGINT, as a shell
+reports it). Bad arguments exit 2, from argparse."""
 
 _COMMANDS = (
     sim_cmd,
@@ -93,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or EXIT_OK)
     except KeyboardInterrupt:
         print("semantic-explorer: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except _KNOWN_ERRORS as err:
         print(f"semantic-explorer: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_ERROR

@@ -308,9 +308,10 @@ def _draw_place(
     return None
 
 
-# Rendering (runs in the worker processes, or in this one with one worker)
+# Rendering (runs in the worker processes, one worker or more: see _render_all)
 _WORKER_STATE: dict[str, Any] = {}
-"""Per-process renderer: the building it shows and its backend (EGL is per thread/process)."""
+"""Per-process renderer: the building it shows and its backend (EGL is per thread/process);
+it is freed when its building changes or the worker process ends."""
 
 
 def _backend_for(building: Building, width: int, height: int) -> Any:
@@ -324,13 +325,6 @@ def _backend_for(building: Building, width: int, height: int) -> Any:
         _WORKER_STATE["backend"] = SimBackend(load_building(building), width=width, height=height)
         _WORKER_STATE["key"] = key
     return _WORKER_STATE["backend"]
-
-
-def _close_worker_backend() -> None:
-    old = _WORKER_STATE.pop("backend", None)
-    _WORKER_STATE.pop("key", None)
-    if old is not None:
-        old.close()
 
 
 def render_place(job: PlaceJob, out_dir: Path, width: int, height: int) -> dict[str, object]:

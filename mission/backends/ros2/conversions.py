@@ -41,7 +41,6 @@ MAP_FRAME = "map"
 ODOM_FRAME = "odom"
 BASE_FRAME = "base_link"
 CAMERA_FRAME = "camera_color_optical_frame"
-DEPTH_FRAME = "camera_depth_optical_frame"
 LASER_FRAME = "base_scan"
 """REP 105 / common driver defaults for frame ids; every builder takes its frame as a parameter."""
 
