@@ -132,14 +132,15 @@ def main(argv: list[str] | None = None) -> None:
             f"| {_short(world)} | {seed} | {strategy} | {report['coverage']:.3f} | "
             f"{report['semantic_accuracy']:.3f} | {report['collisions']} | "
             f"{report['termination_reason']} | {report['wall_time_s']:.0f} | "
+            f"{report['cpu_time_s']:.0f} | "
             f"{report['path_length_m']:.1f} | {t90 if t90 is None else round(t90)} | "
             f"{t95 if t95 is None else round(t95)} | {_m(report['path_to_90_m'])} | "
             f"{_m(report['path_to_95_m'])} |"
         )
     header = (
         "| world | seed | strategy | coverage | semantic acc. | collisions | termination | wall s "
-        "| path m | T90 s | T95 s | path to 90 % m | path to 95 % m |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| CPU s | path m | T90 s | T95 s | path to 90 % m | path to 95 % m |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     table = header + "\n" + "\n".join(rows)
     print(table)

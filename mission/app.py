@@ -197,6 +197,7 @@ def run_sim_mission(
             path_length_m=backend.robot.path_length_m,
             sim_time_s=outcome.sim_time_s,
             wall_time_s=outcome.wall_time_s,
+            cpu_time_s=outcome.cpu_time_s,
             places=outputs.place_count,
             collisions=backend.robot.collision_count,
             termination_reason=outcome.termination_reason,

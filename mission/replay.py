@@ -609,7 +609,7 @@ def replay_bag(
     """Replay `bag` into `out_dir` (places/NNN, maps, mission.log, report.json). Raises
     BagError, before anything is written, when `bag` is not a readable rosbag2 folder at all
     or one of `topics` holds another message type than its stream needs."""
-    started = time.perf_counter()
+    started, started_cpu = time.perf_counter(), time.process_time()
     src, out = Path(bag), Path(out_dir)
     topics, frames = topics or BagTopics(), frames or BagFrames()
     wanted = [topics.tf, topics.odom, topics.scan, topics.color, topics.depth, topics.camera_info]
@@ -659,6 +659,7 @@ def replay_bag(
         "path_length_m": replay.path_m,
         "sim_time_s": replay.last_s - (replay.first_s or 0.0),
         "wall_time_s": time.perf_counter() - started,
+        "cpu_time_s": time.process_time() - started_cpu,
         "places_from": "events" if has_events else "turns",
         "skipped_messages": problems.skipped,
         "problems": dict(problems.counts),

@@ -60,11 +60,14 @@ class StageTimer(py_trees.visitors.VisitorBase):
 
 @dataclass
 class RunOutcome:
-    """How a run ended."""
+    """How a run ended. wall_time_s [s]: the loop's wall-clock time; cpu_time_s [s]: the CPU
+    time the process spent meanwhile, all its threads together (on a shared machine the
+    wall time follows the machine's load, the CPU time much less)."""
 
     termination_reason: str
     sim_time_s: float
     wall_time_s: float
+    cpu_time_s: float
     ticks: int
     error: str = ""
     stage_seconds: dict[str, list[float]] = field(default_factory=dict)
@@ -89,7 +92,7 @@ def run_tree(
     tree.visitors.append(timer)
     bb = py_trees.blackboard.Client(name="runner")
     bb.register_key(key=keys.MISSION_TERMINATION, access=py_trees.common.Access.READ)
-    started = time.perf_counter()
+    started, started_cpu = time.perf_counter(), time.process_time()
     ticks = 0
     reason, error = "time_limit", ""
     try:
@@ -119,6 +122,7 @@ def run_tree(
         termination_reason=reason,
         sim_time_s=now_s(),
         wall_time_s=time.perf_counter() - started,
+        cpu_time_s=time.process_time() - started_cpu,
         ticks=ticks,
         error=error,
         stage_seconds=timer.durations,

@@ -138,6 +138,7 @@ def _run(args: argparse.Namespace) -> int:
             "collisions",
             "sim_time_s",
             "wall_time_s",
+            "cpu_time_s",
             "termination_reason",
         )
     }

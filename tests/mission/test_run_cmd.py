@@ -36,6 +36,7 @@ def test_a_short_mission_writes_its_outputs(tmp_path: Path) -> None:
         "path_length_m",
         "sim_time_s",
         "wall_time_s",
+        "cpu_time_s",
         "places",
         "t90_s",
         "collisions",
@@ -46,6 +47,7 @@ def test_a_short_mission_writes_its_outputs(tmp_path: Path) -> None:
     assert report["termination_reason"] == "time_limit" and report["sim_time_s"] >= 40.0
     assert report["places"] >= 1 and 0.0 < report["coverage"] < 1.0
     assert report["collisions"] == 0
+    assert 0.0 < report["cpu_time_s"] < 10.0 * report["wall_time_s"]
     home = report["distance_to_start_m"]
     assert isinstance(home, float) and home >= 0.0
     assert (
