@@ -156,23 +156,22 @@ def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarr
     res = costmap.geometry.resolution_m
     cheapest = _cheapest(cost)
     flat = cells[:, 0] * cost.shape[1] + cells[:, 1]
-    width, step = 0.999 * res * cheapest, res * cheapest
+    width, step, cap = 0.999 * res * cheapest, res * cheapest, float(cap_m)
+
+    def search(part: np.ndarray) -> np.ndarray:
+        return _capped_between(cost, flat, part, res, width, cap, step)
+
     # Every source but the last starts a search; the kernel releases the GIL, so the searches
     # are shared out, interleaved, among threads (each pair is still searched from the
     # source that comes first, so the costs do not depend on how many threads there are).
     searches = np.arange(cells.shape[0] - 1, dtype=np.int64)
     n_threads = max(1, min(_search_threads(), searches.size))
-    parts = [searches[t::n_threads] for t in range(n_threads)]
     if n_threads == 1:
-        return _capped_between(cost, flat, parts[0], res, width, float(cap_m), step)
+        return search(searches)
     with ThreadPoolExecutor(n_threads) as pool:
-        rows = list(
-            pool.map(
-                lambda part: _capped_between(cost, flat, part, res, width, float(cap_m), step),
-                parts,
-            )
+        return np.minimum.reduce(
+            list(pool.map(search, [searches[t::n_threads] for t in range(n_threads)]))
         )
-    return np.minimum.reduce(rows)
 
 
 def _search_threads() -> int:
@@ -411,6 +410,9 @@ def _capped_between(
     sizes = np.zeros(n_buckets, dtype=np.int64)
     touched = np.empty(1024, dtype=np.int64)
     possible = np.zeros(k, dtype=np.bool_)
+    # The loop below is _wavefront's, with the touched cells kept; sharing it through a
+    # numba helper returning the (possibly deepened) buckets slowed the wavefront from 30 to
+    # 52 ms on office_a's plan, so the two are spelled out.
     for i in searches:
         start = sources[i]
         left = 0  # the later sources that may lie within the cap, still to reach

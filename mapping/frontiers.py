@@ -66,9 +66,17 @@ class FrontierParams:
     route_cap_m: float = 25.0
 
     def __post_init__(self) -> None:
-        names = ("min_size_m", "goal_radius_m", "sensor_range_m", "utility_lambda")
-        others = ("min_unknown_area_m2", "min_gain_m2", "min_gain_per_m", "route_lambda")
-        for name in (*names, *others, "route_cap_m"):
+        for name in (
+            "min_size_m",
+            "goal_radius_m",
+            "sensor_range_m",
+            "utility_lambda",
+            "min_unknown_area_m2",
+            "min_gain_m2",
+            "min_gain_per_m",
+            "route_lambda",
+            "route_cap_m",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MappingError(f"frontier parameter {name} {value} must be finite and ≥ 0")
