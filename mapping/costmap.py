@@ -110,7 +110,7 @@ class CostMap:
 
     def cell_of(self, x_m: float, y_m: float) -> tuple[int, int]:
         """(row, col) of a map position [m]; MappingError when it lies outside the grid."""
-        row, col = (int(v) for v in self.geometry.world_to_cell(x_m, y_m))
+        row, col = self.geometry.cell_at(x_m, y_m)
         if not bool(self.geometry.contains(row, col)):
             raise MappingError(
                 f"position ({x_m:.3f}, {y_m:.3f}) m lies outside the {self.geometry.width}x"
@@ -212,7 +212,7 @@ def start_zone(path_xy_m: np.ndarray, geometry: GridGeometry, params: CostmapPar
     x0, y0 = points[0]
     if np.hypot(points[:, 0] - x0, points[:, 1] - y0).max() > params.robot_radius_m:
         return zone
-    row, col = (int(v) for v in geometry.world_to_cell(x0, y0))
+    row, col = geometry.cell_at(float(x0), float(y0))
     if not bool(geometry.contains(row, col)):
         return zone
     zone[row, col] = True

@@ -88,6 +88,16 @@ class GridGeometry:
         row = np.floor((np.asarray(y_m, dtype=np.float64) - self.origin_y_m) / self.resolution_m)
         return np.stack([row, col], axis=-1).astype(np.int64)
 
+    def cell_at(self, x_m: float, y_m: float) -> tuple[int, int]:
+        """One world position [m] → its (row, col) as Python ints (may be outside), with
+        world_to_cell's arithmetic but without arrays: for the callers that look up one cell
+        at a time, several times a tick. MappingError naming the position when it is not
+        finite (world_to_cell would give a meaningless cell)."""
+        if not (math.isfinite(x_m) and math.isfinite(y_m)):
+            raise MappingError(f"position ({x_m}, {y_m}) m is not finite")
+        res = self.resolution_m
+        return math.floor((y_m - self.origin_y_m) / res), math.floor((x_m - self.origin_x_m) / res)
+
     def cell_to_world(self, row: np.ndarray | int, col: np.ndarray | int) -> np.ndarray:
         """Cell indices → world position [m] of the cell centres as an (..., 2) array (x, y)."""
         x = self.origin_x_m + (np.asarray(col, dtype=np.float64) + 0.5) * self.resolution_m

@@ -99,7 +99,7 @@ def room_of_place(rooms: np.ndarray, geometry: GridGeometry, x_m: float, y_m: fl
     start the camera has not seen around, joins a room in a later layout). Raises
     MappingError when the point is outside the grid."""
     rooms = _rooms(rooms, geometry)
-    row, col = (int(v) for v in geometry.world_to_cell(x_m, y_m))
+    row, col = geometry.cell_at(x_m, y_m)
     if not bool(geometry.contains(row, col)):
         raise MappingError(f"point ({x_m:.2f}, {y_m:.2f}) m lies outside the map")
     if rooms[row, col] > 0:
@@ -158,7 +158,7 @@ def category_image(rooms: np.ndarray, beliefs: dict[int, RoomBelief]) -> np.ndar
 def category_at(categories: np.ndarray, geometry: GridGeometry, x_m: float, y_m: float) -> str:
     """The category painted at a map position. Raises MappingError outside the grid or where
     no category is painted."""
-    row, col = (int(v) for v in geometry.world_to_cell(x_m, y_m))
+    row, col = geometry.cell_at(x_m, y_m)
     if not bool(geometry.contains(row, col)):
         raise MappingError(f"point ({x_m:.2f}, {y_m:.2f}) m lies outside the map")
     idx = int(categories[row, col])

@@ -158,12 +158,10 @@ def _window(grid: OccupancyGrid, x_m: float, y_m: float, half_m: float) -> _Box 
     """(rows, cols) slices of the grid's cells within a square of half-side `half_m` [m]
     around (x, y), clipped to the grid; None when it misses the grid."""
     g = grid.geometry
-    # GridGeometry.world_to_cell's arithmetic on scalars (this runs several times a tick).
-    res, x0, y0 = g.resolution_m, g.origin_x_m, g.origin_y_m
-    r0 = max(math.floor((y_m - half_m - y0) / res), 0)
-    c0 = max(math.floor((x_m - half_m - x0) / res), 0)
-    r1 = min(math.floor((y_m + half_m - y0) / res) + 1, g.height)
-    c1 = min(math.floor((x_m + half_m - x0) / res) + 1, g.width)
+    r0, c0 = g.cell_at(x_m - half_m, y_m - half_m)
+    r1, c1 = g.cell_at(x_m + half_m, y_m + half_m)
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1 + 1, g.height), min(c1 + 1, g.width)
     if r0 >= r1 or c0 >= c1:
         return None
     return slice(r0, r1), slice(c0, c1)

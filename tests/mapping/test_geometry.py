@@ -36,6 +36,20 @@ def test_a_point_lies_in_the_cell_it_maps_to(g: GridGeometry, x: float, y: float
     assert abs(y - cy) <= half
 
 
+@given(geometries, coords, coords)
+def test_one_cell_at_a_time_is_the_cell_world_to_cell_gives(
+    g: GridGeometry, x: float, y: float
+) -> None:
+    row, col = g.cell_at(x, y)
+    assert type(row) is int and type(col) is int
+    assert [row, col] == g.world_to_cell(x, y).tolist()
+
+
+def test_a_position_that_is_not_finite_has_no_cell() -> None:
+    with pytest.raises(MappingError, match=r"\(nan, 1.0\) m is not finite"):
+        GridGeometry(0.05, 0.0, 0.0, 10, 10).cell_at(float("nan"), 1.0)
+
+
 def test_row_zero_is_the_smallest_y() -> None:
     g = GridGeometry(0.05, -1.0, 2.0, 10, 20)
     assert g.world_to_cell(-1.0 + 0.01, 2.0 + 0.01).tolist() == [0, 0]
