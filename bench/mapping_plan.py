@@ -10,6 +10,7 @@ frontiers (threaded, one core, MCP_Geometric), room segmentation per shared plan
 from __future__ import annotations
 
 import argparse
+import os
 import time
 import warnings
 from collections import deque
@@ -22,7 +23,6 @@ import numpy as np
 from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
-from mapping import astar
 from mapping.astar import costs_between, grid_astar
 from mapping.costmap import CostmapParams, build_costmap
 from mapping.frontiers import frontier_clusters
@@ -183,22 +183,17 @@ def bench_costs_between(k_values: list[int]) -> list[str]:
     cm = build_costmap(~free, np.zeros_like(free), geo, CostmapParams())
     cells_all = np.argwhere(cm.traversable)
     rng = np.random.default_rng(5)
-    cap = 25.0
+    cap, cores = 25.0, len(os.sched_getaffinity(0))
     rows = [
-        f"| K | all {astar._search_threads()} cores [ms] | one core [ms] | MCP_Geometric [ms] | "
+        f"| K | all {cores} cores [ms] | one core [ms] | MCP_Geometric [ms] | "
         "ratio to MCP | pairs within cap | largest diff to MCP |",
         "|---|---|---|---|---|---|---|",
     ]
-    cores = astar._search_threads
     for k in k_values:
         cells = cells_all[rng.choice(len(cells_all), k, replace=False)]
         costs_between(cm, cells, cap)  # compile
         t_all, shared = _best_time(lambda c=cells: costs_between(cm, c, cap), 3)
-        astar._search_threads = lambda: 1
-        try:
-            t_one, alone = _best_time(lambda c=cells: costs_between(cm, c, cap), 3)
-        finally:
-            astar._search_threads = cores
+        t_one, alone = _best_time(lambda c=cells: costs_between(cm, c, cap, threads=1), 3)
         if not np.array_equal(shared, alone):
             raise SystemExit("costs_between gave other costs on one core")
 

@@ -143,10 +143,16 @@ def _cheapest(cost: np.ndarray) -> float:
     return cheapest
 
 
-def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarray:
+def costs_between(
+    costmap: CostMap, cells: np.ndarray, cap_m: float, threads: int | None = None
+) -> np.ndarray:
     """Path costs [m] between every two of N traversable cells ((N, 2) int64 (row, col)):
     (N, N) float64, symmetric, the costs the wavefront would find, +inf where a pair lies
-    farther apart than `cap_m` [m] (each search stops there) or is not connected."""
+    farther apart than `cap_m` [m] (each search stops there) or is not connected. `threads`:
+    how many threads share the searches (default: the cores this process may run on); the
+    costs are the same for any number."""
+    if threads is not None and threads < 1:
+        raise MappingError(f"costs_between threads={threads} must be ≥ 1")
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
     cost = np.ascontiguousarray(costmap.cost, dtype=np.float64)
     if not bool(np.all(np.isfinite(cost[cells[:, 0], cells[:, 1]]))):
@@ -165,18 +171,13 @@ def costs_between(costmap: CostMap, cells: np.ndarray, cap_m: float) -> np.ndarr
     # are shared out, interleaved, among threads (each pair is still searched from the
     # source that comes first, so the costs do not depend on how many threads there are).
     searches = np.arange(cells.shape[0] - 1, dtype=np.int64)
-    n_threads = max(1, min(_search_threads(), searches.size))
+    n_threads = max(1, min(threads or len(os.sched_getaffinity(0)), searches.size))
     if n_threads == 1:
         return search(searches)
     with ThreadPoolExecutor(n_threads) as pool:
         return np.minimum.reduce(
             list(pool.map(search, [searches[t::n_threads] for t in range(n_threads)]))
         )
-
-
-def _search_threads() -> int:
-    """How many threads costs_between's searches may use: the cores this process may run on."""
-    return len(os.sched_getaffinity(0))
 
 
 def _escape(costmap: CostMap, start: tuple[int, int], where: str) -> tuple[int, int]:

@@ -12,7 +12,6 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from skimage.graph import MCP_Geometric
 
-from mapping import astar
 from mapping.astar import START_ESCAPE_M, cost_to_go, costs_between, grid_astar, plan_path
 from mapping.costmap import CostMap, CostmapParams, build_costmap
 from mapping.errors import MappingError, NoPathError
@@ -229,26 +228,24 @@ def test_costs_between_cells_are_the_heap_dijkstras_up_to_the_cap(
     assert np.array_equal(between, between.T)
 
 
-def test_costs_between_refuses_a_lethal_cell() -> None:
+def test_costs_between_refuses_a_lethal_cell_and_no_thread() -> None:
     occ, geo = _room()
     cm = build_costmap(occ, np.zeros_like(occ), geo, CostmapParams())
     with pytest.raises(MappingError, match="traversable"):
         costs_between(cm, np.array([[10, 10], [0, 0]]), 5.0)
+    with pytest.raises(MappingError, match="threads=0 must be ≥ 1"):
+        costs_between(cm, np.array([[10, 10], [12, 12]]), 5.0, threads=0)
 
 
-@pytest.mark.parametrize("threads", [1, 3, 7])
-def test_costs_between_do_not_depend_on_how_many_threads_search(
-    threads: int, monkeypatch: pytest.MonkeyPatch
-) -> None:
+@pytest.mark.parametrize("threads", [3, 7, None])
+def test_costs_between_do_not_depend_on_how_many_threads_search(threads: int | None) -> None:
     rng = np.random.default_rng(3)
     cost = 1.0 + 4.0 * rng.random((40, 50)) ** 3
     cost[rng.random(cost.shape) < 0.15] = np.inf
     free = np.argwhere(np.isfinite(cost))
     cells = free[rng.choice(len(free), 9, replace=False)]
     cm = CostMap(GridGeometry(RES, 0.0, 0.0, 50, 40), cost, np.ones(cost.shape), CostmapParams())
-    monkeypatch.setattr(astar, "_search_threads", lambda: 1)
-    alone = costs_between(cm, cells, 1.5)
-    monkeypatch.setattr(astar, "_search_threads", lambda: threads)
-    shared = costs_between(cm, cells, 1.5)
+    alone = costs_between(cm, cells, 1.5, threads=1)
+    shared = costs_between(cm, cells, 1.5, threads=threads)
     assert np.isfinite(alone).sum() > 9 and np.isinf(alone).any()  # some pairs beyond the cap
     assert np.array_equal(shared, alone)
